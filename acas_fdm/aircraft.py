@@ -1,0 +1,123 @@
+"""Aircraft types: the files in ``aircraft_configs/`` (one TOML per type).
+
+Each file gives the JSBSim model name, the envelope the guidance respects (units in the
+key names, converted to SI here) and, for the 6-DOF model, the autopilot gains.
+"""
+
+from __future__ import annotations
+
+import os
+import tomllib
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+from acas_fdm.dynamics.base import Envelope
+from acas_fdm.errors import InputError
+from acas_fdm.units import DEG, FPM, G0, KT
+
+PROJECT_ROOT = Path(__file__).resolve().parent.parent
+
+
+def config_dir() -> Path:
+    """``aircraft_configs/`` of the project (``ACAS_FDM_AIRCRAFT_DIR`` overrides it)."""
+    env = os.environ.get("ACAS_FDM_AIRCRAFT_DIR")
+    return Path(env) if env else PROJECT_ROOT / "aircraft_configs"
+
+
+ENVELOPE_KEYS: dict[str, float] = {
+    # key -> factor to SI
+    "bank_limit_deg": DEG,
+    "roll_rate_deg_s": DEG,
+    "max_load_factor": 1.0,
+    "vs_max_fpm": FPM,
+    "vs_min_fpm": FPM,
+    "vert_accel_max_g": G0,
+    "long_accel_max_kt_s": KT,
+    "cas_min_kt": KT,
+    "cas_max_kt": KT,
+    "mach_max": 1.0,
+    "avoid_accel_max_g": G0,
+}
+SI_NAMES = {
+    "bank_limit_deg": "bank_limit_rad",
+    "roll_rate_deg_s": "roll_rate_rad_s",
+    "max_load_factor": "max_load_factor",
+    "vs_max_fpm": "vs_max_mps",
+    "vs_min_fpm": "vs_min_mps",
+    "vert_accel_max_g": "vert_accel_max_mps2",
+    "long_accel_max_kt_s": "long_accel_max_mps2",
+    "cas_min_kt": "cas_min_mps",
+    "cas_max_kt": "cas_max_mps",
+    "mach_max": "mach_max",
+    "avoid_accel_max_g": "avoid_accel_max_mps2",
+}
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class AircraftType:
+    name: str
+    description: str
+    jsbsim_model: str
+    envelope: Envelope
+    autopilot: dict[str, Any] = field(default_factory=dict)
+    path: Path = Path()
+
+
+def available_types() -> list[str]:
+    return sorted(p.stem for p in config_dir().glob("*.toml"))
+
+
+@lru_cache(maxsize=64)
+def load_type(name: str) -> AircraftType:
+    """Load one type by name; an unknown name is an :class:`InputError` listing the known ones."""
+    path = config_dir() / f"{name}.toml"
+    if not path.is_file():
+        known = ", ".join(available_types()) or "(none)"
+        raise InputError(None, None, f"unknown aircraft type {name!r}; available: {known}")
+    return parse_type_file(path)
+
+
+def parse_type_file(path: Path) -> AircraftType:
+    try:
+        with path.open("rb") as f:
+            data = tomllib.load(f)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(path, None, f"TOML syntax error: {exc}") from None
+    allowed = {"name", "description", "jsbsim", "envelope", "autopilot"}
+    for key in data:
+        if key not in allowed:
+            raise InputError(path, key, f"unknown key; expected one of {sorted(allowed)}")
+    env_raw = data.get("envelope")
+    if not isinstance(env_raw, dict):
+        raise InputError(path, "envelope", "missing table [envelope]")
+    values: dict[str, float] = {}
+    for key in env_raw:
+        if key not in ENVELOPE_KEYS:
+            raise InputError(path, f"envelope.{key}", f"unknown key; expected {sorted(ENVELOPE_KEYS)}")
+    for key, factor in ENVELOPE_KEYS.items():
+        if key not in env_raw:
+            raise InputError(path, f"envelope.{key}", "missing; expected a number")
+        v = env_raw[key]
+        if isinstance(v, bool) or not isinstance(v, int | float):
+            raise InputError(path, f"envelope.{key}", f"expected a number, got {v!r}")
+        if key != "vs_min_fpm" and v <= 0:
+            raise InputError(path, f"envelope.{key}", f"expected a positive number, got {v!r}")
+        if key == "vs_min_fpm" and v >= 0:
+            raise InputError(path, f"envelope.{key}", f"expected a negative number, got {v!r}")
+        values[SI_NAMES[key]] = float(v) * factor
+    jsb = data.get("jsbsim", {})
+    if not isinstance(jsb, dict) or not isinstance(jsb.get("model", ""), str):
+        raise InputError(path, "jsbsim.model", "expected a string naming a JSBSim aircraft")
+    autopilot = data.get("autopilot", {})
+    if not isinstance(autopilot, dict):
+        raise InputError(path, "autopilot", "expected a table")
+    return AircraftType(
+        name=str(data.get("name", path.stem)),
+        description=str(data.get("description", "")),
+        jsbsim_model=str(jsb.get("model", path.stem)),
+        envelope=Envelope(**values),
+        autopilot=dict(autopilot),
+        path=path,
+    )

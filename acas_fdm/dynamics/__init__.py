@@ -1,0 +1,1 @@
+"""Dynamics models behind one interface (:class:`acas_fdm.dynamics.base.Dynamics`)."""

@@ -1,0 +1,92 @@
+"""Parameters of the symmetrical-force-field logic (SI units inside).
+
+Every choice the paper leaves open is a named field here (see DESIGN.md, **choice**).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import Enum
+
+
+class ThresholdRule(Enum):
+    """How the reaction thresholds p1 = k p0 follow from the detection range R."""
+
+    LOOKAHEAD = "lookahead"  # paper 3.4 literally: tau1 = R / (2 Vmax), k = tau1 / tau0
+    RANGE = "range"  # h1 = R, k = R / h0 (reacts earlier)
+    EXPLICIT = "explicit"  # k given as ``ratio_k``
+
+
+class SignBy(Enum):
+    """What signs the horizontal sliding direction: relative velocity or acceleration."""
+
+    VELOCITY = "velocity"
+    ACCELERATION = "acceleration"
+
+
+class TieBreak(Enum):
+    """Tie-break when the signing vector has no component along l (both sides agree)."""
+
+    LOS_RIGHT = "los_right"  # each aircraft moves to the right of its line of sight
+    ADDRESS = "address"  # the lower 24-bit address takes +l
+
+
+class Saturation(Enum):
+    """Where the avoidance acceleration limit applies."""
+
+    PAIR = "pair"  # each pair's |F| <= limit (keeps pair forces equal and opposite)
+    SUM = "sum"  # the summed sliding force is scaled down to the limit
+
+
+class Resolver(Enum):
+    SFF = "sff"  # the paper: sliding, symmetrical forces
+    REPULSIVE = "repulsive"  # classic potential field: F = -grad U (paper Figure 2 foil)
+    NONE = "none"  # no avoidance: the attractive force alone
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class LogicParams:
+    # Minima (protection volume), paper section 6.2 experiments.
+    tau0_s: float = 60.0
+    s0_s: float = 60.0
+    h0_m: float = 4.0 * 1852.0
+    v0_m: float = 1000.0 * 0.3048
+    # Detection range R and the threshold rule.
+    range_m: float = 40.0 * 1852.0
+    threshold_rule: ThresholdRule = ThresholdRule.RANGE
+    ratio_k: float = 3.0  # used with ThresholdRule.EXPLICIT
+    vmax_mps: float = 8.0 * 1852.0 / 60.0  # the paper's 8 NM/min, for LOOKAHEAD
+    # Scaling (eta) of each potential for a cooperative intruder, m/s^2: U is an
+    # acceleration. U^p = eta_p * (p0/(p - p0) - p0/(p1 - p0)).
+    eta_tau_mps2: float = 0.5
+    eta_s_mps2: float = 0.5
+    eta_d_mps2: float = 0.5
+    passive_factor: float = 2.0  # eta(passive) = passive_factor * eta(cooperative)
+    saturation: Saturation = Saturation.PAIR
+    # Sliding direction strategy.
+    sign_by: SignBy = SignBy.VELOCITY
+    tie_break: TieBreak = TieBreak.LOS_RIGHT
+    tie_tolerance: float = 0.02  # |l . w_hat| below this is a tie
+    vs_threshold_mps: float = 2.54  # 500 ft/min: "climbing or descending"
+    # Attractive force (the paper's "autopilot"), never given by the paper.
+    att_time_constant_s: float = 20.0  # horizontal velocity error -> acceleration
+    att_alt_gain_per_s: float = 0.05  # altitude error -> vertical speed demand
+    att_vs_time_constant_s: float = 10.0  # vertical speed error -> acceleration
+    att_accel_max_mps2: float = 1.5  # cap on the attractive acceleration
+    # Gradient guard: |q| = |r^T D w| floor relative to d * |w| (tau near CPA).
+    grad_guard: float = 1e-3
+    resolver: Resolver = Resolver.SFF
+
+    def ratio(self) -> float:
+        """k = p1 / p0, the same for every parameter (paper 3.4)."""
+        if self.threshold_rule is ThresholdRule.EXPLICIT:
+            return self.ratio_k
+        if self.threshold_rule is ThresholdRule.RANGE:
+            return self.range_m / self.h0_m
+        tau1 = self.range_m / (2.0 * self.vmax_mps)
+        return tau1 / self.tau0_s
+
+    @property
+    def rho(self) -> float:
+        """Scale of the vertical axis in the scaled distance: rho = h0 / v0."""
+        return self.h0_m / self.v0_m

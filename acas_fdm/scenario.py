@@ -1,0 +1,64 @@
+"""The validated scenario: what a scenario file (or a generator) describes, SI inside.
+
+Parsing and validation of TOML files live in :mod:`acas_fdm.io.scenario_file`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import Enum
+from pathlib import Path
+
+from acas_fdm.logic.params import LogicParams
+
+
+class Equipage(Enum):
+    COOPERATIVE = "cooperative"  # flies the same SFF logic
+    PASSIVE = "passive"  # follows its flight plan, does not avoid
+
+
+class Model(Enum):
+    JSBSIM = "jsbsim"
+    POINTMASS = "pointmass"
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Waypoint:
+    """A flight-plan point: east, north (m) in the simulation frame, altitude (m)."""
+
+    east_m: float
+    north_m: float
+    alt_m: float
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class AircraftSpec:
+    aircraft_id: str
+    type_name: str
+    equipage: Equipage
+    address: int  # 24-bit ICAO address, as ADS-B broadcasts it
+    pos_m: tuple[float, float, float]  # east, north, altitude at start
+    heading_rad: float  # true, clockwise from north
+    speed_mps: float  # true airspeed at start and planned speed (no wind)
+    vs_mps: float  # vertical speed at start
+    planned_vs_mps: float  # magnitude of the planned climb/descent rate
+    route: tuple[Waypoint, ...]
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Scenario:
+    name: str
+    description: str = ""
+    source: Path | None = None
+    ref_lat_deg: float = 45.0
+    ref_lon_deg: float = 2.0
+    duration_s: float = 1200.0
+    cycle_s: float = 1.0
+    seed: int = 0
+    model: Model = Model.JSBSIM
+    logic: LogicParams = field(default_factory=LogicParams)
+    aircraft: tuple[AircraftSpec, ...] = ()
+
+    @property
+    def n(self) -> int:
+        return len(self.aircraft)
