@@ -1,0 +1,579 @@
+"""Scenario files: TOML in, a validated :class:`~acas_fdm.scenario.Scenario` (SI) out.
+
+Units are in the key names at this edge (NM, ft, kt, ft/min, s, deg) and converted to SI
+here. Every problem is one :class:`~acas_fdm.errors.InputError` naming the file, the key
+path (``aircraft[1].speed_kt``, ``logic.range_nm``, ``aircraft[0].route[2].alt_ft``) and
+what was expected. The format::
+
+    name = "headon"          # optional, default: the file stem
+    description = "..."
+    duration_s = 900.0       # default 1200
+    cycle_s = 1.0            # default 1
+    seed = 1                 # default 0
+    model = "jsbsim"         # "jsbsim" (default) | "pointmass"
+    resolver = "sff"         # "sff" (default) | "repulsive" | "none"
+    [reference]              # optional: lat_deg, lon_deg of the frame origin
+    [logic]                  # every LogicParams field, unit suffix at the edge (LOGIC_KEYS)
+    [[aircraft]]             # id, type, equipage, address, x_nm, y_nm, alt_ft, heading_deg,
+                             # speed_kt, vs_fpm, planned_vs_fpm, route = [{x_nm, y_nm, alt_ft}]
+    [generator]              # instead of [[aircraft]]: kind = "polygon", n, radius_nm, ...
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, fields, replace
+from enum import Enum
+from pathlib import Path
+from typing import Any, TypeVar
+
+from acas_fdm import generators
+from acas_fdm.aircraft import available_types
+from acas_fdm.errors import InputError
+from acas_fdm.logic.params import LogicParams, Resolver
+from acas_fdm.scenario import AircraftSpec, Equipage, Model, Scenario, Waypoint
+from acas_fdm.units import DEG, FPM, FT, KT, NM
+
+E = TypeVar("E", bound=Enum)
+
+_DEFAULTS: dict[str, Any] = {f.name: f.default for f in fields(Scenario)}
+
+# Limits of the values a scenario may hold (at the edge, in the key's unit).
+SPEED_MAX_KT = 700.0
+ALT_MAX_FT = 60_000.0
+VS_MAX_FPM = 10_000.0
+COORD_MAX_NM = 2_000.0
+CYCLE_MAX_S = 60.0
+ADDRESS_MAX = 0xFFFFFF
+POLYGON_N_MAX = 10_000
+DEFAULT_PLANNED_VS_FPM = 1500.0
+
+
+@dataclass(frozen=True, slots=True)
+class _Range:
+    """An interval of accepted values; None is unbounded."""
+
+    lo: float | None = None
+    hi: float | None = None
+    lo_open: bool = False
+    hi_open: bool = False
+
+    def contains(self, v: float) -> bool:
+        if self.lo is not None and (v < self.lo or (self.lo_open and v == self.lo)):
+            return False
+        return not (self.hi is not None and (v > self.hi or (self.hi_open and v == self.hi)))
+
+    def describe(self) -> str:
+        if self.lo is None and self.hi is None:
+            return "a finite number"
+        if self.hi is None:
+            return f"a number {'>' if self.lo_open else '>='} {_fmt(self.lo)}"
+        if self.lo is None:
+            return f"a number {'<' if self.hi_open else '<='} {_fmt(self.hi)}"
+        left = "(" if self.lo_open else "["
+        right = ")" if self.hi_open else "]"
+        return f"a number in {left}{_fmt(self.lo)}, {_fmt(self.hi)}{right}"
+
+
+def _fmt(v: float | None) -> str:
+    if v is None:
+        return ""
+    return f"{v:g}" if v != int(v) or abs(v) < 1e6 else f"{int(v):_}"
+
+
+ANY = _Range()
+POSITIVE = _Range(0.0, None, lo_open=True)
+NON_NEGATIVE = _Range(0.0, None)
+SPEED_KT = _Range(0.0, SPEED_MAX_KT, lo_open=True)
+ALT_FT = _Range(0.0, ALT_MAX_FT)
+COORD_NM = _Range(-COORD_MAX_NM, COORD_MAX_NM)
+
+# [logic] numbers: key at the edge -> (LogicParams field, factor to SI, accepted range, unit).
+LOGIC_NUMBERS: dict[str, tuple[str, float, _Range, str]] = {
+    "tau0_s": ("tau0_s", 1.0, POSITIVE, "s"),
+    "s0_s": ("s0_s", 1.0, POSITIVE, "s"),
+    "h0_nm": ("h0_m", NM, POSITIVE, "NM"),
+    "v0_ft": ("v0_m", FT, POSITIVE, "ft"),
+    "range_nm": ("range_m", NM, NON_NEGATIVE, "NM"),
+    "ratio_k": ("ratio_k", 1.0, _Range(1.0, None, lo_open=True), ""),
+    "vmax_kt": ("vmax_mps", KT, POSITIVE, "kt"),
+    "eta_tau_mps2": ("eta_tau_mps2", 1.0, NON_NEGATIVE, "m/s^2"),
+    "eta_s_mps2": ("eta_s_mps2", 1.0, NON_NEGATIVE, "m/s^2"),
+    "eta_d_mps2": ("eta_d_mps2", 1.0, NON_NEGATIVE, "m/s^2"),
+    "passive_factor": ("passive_factor", 1.0, POSITIVE, ""),
+    "tie_tolerance": ("tie_tolerance", 1.0, _Range(0.0, 1.0, hi_open=True), ""),
+    "vs_threshold_fpm": ("vs_threshold_mps", FPM, NON_NEGATIVE, "ft/min"),
+    "att_time_constant_s": ("att_time_constant_s", 1.0, POSITIVE, "s"),
+    "att_alt_gain_per_s": ("att_alt_gain_per_s", 1.0, POSITIVE, "1/s"),
+    "att_vs_time_constant_s": ("att_vs_time_constant_s", 1.0, POSITIVE, "s"),
+    "att_accel_max_mps2": ("att_accel_max_mps2", 1.0, POSITIVE, "m/s^2"),
+    "grad_guard": ("grad_guard", 1.0, NON_NEGATIVE, ""),
+}
+_LOGIC_TOP_LEVEL = {"resolver"}  # LogicParams fields set from top-level keys
+
+
+def _logic_generic_fields() -> dict[str, Any]:
+    """LogicParams fields with no entry above: key = field name (SI), kind from the default.
+
+    New logic options (enums, booleans, SI numbers) are readable without touching this file.
+    """
+    mapped = {spec[0] for spec in LOGIC_NUMBERS.values()} | _LOGIC_TOP_LEVEL
+    defaults = LogicParams()
+    return {
+        f.name: getattr(defaults, f.name)
+        for f in fields(LogicParams)
+        if f.name not in mapped and not f.name.startswith("_")
+    }
+
+
+def logic_keys() -> list[str]:
+    """Every key [logic] accepts."""
+    return sorted(set(LOGIC_NUMBERS) | set(_logic_generic_fields()))
+
+
+TOP_KEYS = (
+    "name",
+    "description",
+    "duration_s",
+    "cycle_s",
+    "seed",
+    "model",
+    "resolver",
+    "reference",
+    "logic",
+    "aircraft",
+    "generator",
+)
+REFERENCE_KEYS = ("lat_deg", "lon_deg")
+AIRCRAFT_KEYS = (
+    "id",
+    "type",
+    "equipage",
+    "address",
+    "x_nm",
+    "y_nm",
+    "alt_ft",
+    "heading_deg",
+    "speed_kt",
+    "vs_fpm",
+    "planned_vs_fpm",
+    "route",
+)
+WAYPOINT_KEYS = ("x_nm", "y_nm", "alt_ft")
+GENERATOR_KINDS = ("polygon",)
+POLYGON_KEYS = (
+    "kind",
+    "n",
+    "radius_nm",
+    "speed_kt",
+    "alt_choices_ft",
+    "centre_alt_ft",
+    "vs_spread",
+    "type",
+    "equipage",
+)
+
+
+@dataclass(frozen=True, slots=True)
+class _Table:
+    """A TOML table with its key path, for reading values with one-line errors."""
+
+    source: Path
+    data: Mapping[str, Any]
+    prefix: str = ""
+
+    def path(self, key: str) -> str:
+        return f"{self.prefix}.{key}" if self.prefix else key
+
+    def error(self, key: str | None, message: str) -> InputError:
+        where = self.prefix if key is None else self.path(key)
+        return InputError(self.source, where or None, message)
+
+    def check_keys(self, allowed: Iterable[str]) -> None:
+        allowed = list(allowed)
+        for key in self.data:
+            if key not in allowed:
+                raise self.error(key, f"unknown key; expected one of {', '.join(allowed)}")
+
+    def sub(self, key: str, index: int | None = None) -> _Table:
+        """The table at ``key`` (or ``key[index]`` inside the array at ``key``)."""
+        if index is None:
+            value = self.data[key]
+            where = self.path(key)
+        else:
+            value = self.data[key][index]
+            where = f"{self.path(key)}[{index}]"
+        if not isinstance(value, dict):
+            raise InputError(self.source, where, f"expected a table, got {value!r}")
+        return _Table(self.source, value, where)
+
+    def number(
+        self, key: str, default: float | None = None, *, ok: _Range = ANY, unit: str = ""
+    ) -> float:
+        expected = ok.describe() + (f" {unit}" if unit else "")
+        if key not in self.data:
+            if default is None:
+                raise self.error(key, f"missing; expected {expected}")
+            return default
+        v = self.data[key]
+        if isinstance(v, bool) or not isinstance(v, int | float):
+            raise self.error(key, f"expected {expected}, got {v!r}")
+        v = float(v)
+        if not math.isfinite(v) or not ok.contains(v):
+            raise self.error(key, f"expected {expected}, got {v:g}")
+        return v
+
+    def integer(self, key: str, default: int, *, lo: int, hi: int | None = None) -> int:
+        expected = f"an integer >= {lo}" if hi is None else f"an integer in [{lo}, {hi}]"
+        if key not in self.data:
+            return default
+        v = self.data[key]
+        if isinstance(v, bool) or not isinstance(v, int):
+            raise self.error(key, f"expected {expected}, got {v!r}")
+        if v < lo or (hi is not None and v > hi):
+            raise self.error(key, f"expected {expected}, got {v}")
+        return v
+
+    def string(self, key: str, default: str | None = None) -> str:
+        if key not in self.data:
+            if default is None:
+                raise self.error(key, "missing; expected a string")
+            return default
+        v = self.data[key]
+        if not isinstance(v, str):
+            raise self.error(key, f"expected a string, got {v!r}")
+        return v
+
+    def boolean(self, key: str, default: bool) -> bool:
+        if key not in self.data:
+            return default
+        v = self.data[key]
+        if not isinstance(v, bool):
+            raise self.error(key, f"expected true or false, got {v!r}")
+        return v
+
+    def enum(self, key: str, cls: type[E], default: E) -> E:
+        allowed = ", ".join(repr(m.value) for m in cls)
+        if key not in self.data:
+            return default
+        v = self.data[key]
+        for member in cls:
+            if v == member.value and isinstance(v, type(member.value)):
+                return member
+        raise self.error(key, f"unknown value {v!r}; expected one of {allowed}")
+
+    def array(self, key: str) -> list[Any]:
+        if key not in self.data:
+            raise self.error(key, "missing; expected an array")
+        v = self.data[key]
+        if not isinstance(v, list):
+            raise self.error(key, f"expected an array, got {v!r}")
+        return v
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate one scenario file (TOML)."""
+    path = Path(path)
+    if not path.exists():
+        raise InputError(path, None, "no such file")
+    if not path.is_file():
+        raise InputError(path, None, "not a file")
+    try:
+        with path.open("rb") as f:
+            data = tomllib.load(f)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(path, None, f"TOML syntax error: {exc}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(path, None, f"cannot read: {exc}") from None
+    return parse_scenario(data, path, path.stem)
+
+
+def parse_scenario(data: Mapping[str, Any], source: Path, name_default: str) -> Scenario:
+    """Validate a scenario given as a parsed TOML document (e.g. a sweep's modified copy).
+
+    ``source`` names the file in error messages; ``name_default`` is the name when the
+    document has no ``name`` key.
+    """
+    top = _Table(Path(source), data)
+    top.check_keys(TOP_KEYS)
+    name = top.string("name", name_default)
+    if not name.strip() or any(c in name for c in "/\\") or name in {".", ".."}:
+        raise top.error("name", f"expected a non-empty name usable as a folder, got {name!r}")
+    description = top.string("description", "")
+    duration_s = top.number("duration_s", _DEFAULTS["duration_s"], ok=POSITIVE, unit="s")
+    cycle_s = top.number(
+        "cycle_s", _DEFAULTS["cycle_s"], ok=_Range(0.0, CYCLE_MAX_S, lo_open=True), unit="s"
+    )
+    if cycle_s > duration_s:
+        raise top.error("cycle_s", f"expected at most duration_s ({duration_s:g} s)")
+    seed = top.integer("seed", 0, lo=0)
+    model = top.enum("model", Model, Model.JSBSIM)
+    resolver = top.enum("resolver", Resolver, Resolver.SFF)
+
+    ref_lat_deg, ref_lon_deg = _DEFAULTS["ref_lat_deg"], _DEFAULTS["ref_lon_deg"]
+    if "reference" in data:
+        ref = top.sub("reference")
+        ref.check_keys(REFERENCE_KEYS)
+        ref_lat_deg = ref.number("lat_deg", ref_lat_deg, ok=_Range(-89.0, 89.0), unit="deg")
+        ref_lon_deg = ref.number("lon_deg", ref_lon_deg, ok=_Range(-180.0, 180.0), unit="deg")
+
+    logic = _parse_logic(top.sub("logic") if "logic" in data else _Table(top.source, {}, "logic"))
+    logic = replace(logic, resolver=resolver)
+
+    has_aircraft, has_generator = "aircraft" in data, "generator" in data
+    if has_aircraft == has_generator:
+        which = "both" if has_aircraft else "neither"
+        raise InputError(
+            top.source,
+            None,
+            f"{which} of [[aircraft]] and [generator] given; expected exactly one of them",
+        )
+    types = available_types()
+    if has_aircraft:
+        aircraft = _parse_aircraft_list(top, types)
+    else:
+        aircraft = _parse_generator(top.sub("generator"), seed, types)
+
+    return Scenario(
+        name=name,
+        description=description,
+        source=Path(source),
+        ref_lat_deg=ref_lat_deg,
+        ref_lon_deg=ref_lon_deg,
+        duration_s=duration_s,
+        cycle_s=cycle_s,
+        seed=seed,
+        model=model,
+        logic=logic,
+        aircraft=aircraft,
+    )
+
+
+def _parse_logic(t: _Table) -> LogicParams:
+    generic = _logic_generic_fields()
+    t.check_keys(logic_keys())
+    defaults = LogicParams()
+    values: dict[str, Any] = {}
+    for key, (field_name, factor, ok, unit) in LOGIC_NUMBERS.items():
+        if key in t.data:
+            values[field_name] = t.number(key, ok=ok, unit=unit) * factor
+    for key, default in generic.items():
+        if key not in t.data:
+            continue
+        if isinstance(default, Enum):
+            values[key] = t.enum(key, type(default), default)
+        elif isinstance(default, bool):
+            values[key] = t.boolean(key, default)
+        elif isinstance(default, int):
+            values[key] = t.integer(key, default, lo=-(2**63))
+        elif isinstance(default, float):
+            values[key] = t.number(key)
+        elif isinstance(default, str):
+            values[key] = t.string(key)
+        else:  # pragma: no cover - a field type this reader does not know yet
+            raise t.error(key, "this logic option cannot be set from a scenario file")
+    return replace(defaults, **values)
+
+
+def _aircraft_type(t: _Table, key: str, types: list[str], default: str | None = None) -> str:
+    name = t.string(key, default)
+    if name not in types:
+        known = ", ".join(types) or "(none)"
+        raise t.error(key, f"unknown aircraft type {name!r}; expected one of {known}")
+    return name
+
+
+def _parse_aircraft_list(top: _Table, types: list[str]) -> tuple[AircraftSpec, ...]:
+    raw = top.data["aircraft"]
+    if not isinstance(raw, list) or not raw:
+        raise top.error("aircraft", "expected one or more [[aircraft]] tables")
+    parsed: list[tuple[AircraftSpec, int | None]] = []
+    seen_ids: dict[str, int] = {}
+    seen_addresses: dict[int, int] = {}
+    for i in range(len(raw)):
+        t = top.sub("aircraft", i)
+        spec, address = _parse_aircraft(t, types)
+        if spec.aircraft_id in seen_ids:
+            raise t.error(
+                "id",
+                f"duplicate id {spec.aircraft_id!r} (also aircraft[{seen_ids[spec.aircraft_id]}]);"
+                " expected unique ids",
+            )
+        seen_ids[spec.aircraft_id] = i
+        if address is not None:
+            if address in seen_addresses:
+                raise t.error(
+                    "address",
+                    f"duplicate address 0x{address:06X} (also aircraft[{seen_addresses[address]}]);"
+                    " expected unique 24-bit addresses",
+                )
+            seen_addresses[address] = i
+        parsed.append((spec, address))
+    # Aircraft without an address get ADDRESS_BASE + index, skipping the ones taken.
+    taken = set(seen_addresses)
+    out = []
+    for i, (spec, address) in enumerate(parsed):
+        if address is None:
+            address = (generators.ADDRESS_BASE + i) & ADDRESS_MAX
+            while address in taken:
+                address = (address + 1) & ADDRESS_MAX
+            taken.add(address)
+        out.append(replace(spec, address=address))
+    return tuple(out)
+
+
+def _parse_aircraft(t: _Table, types: list[str]) -> tuple[AircraftSpec, int | None]:
+    t.check_keys(AIRCRAFT_KEYS)
+    aircraft_id = t.string("id")
+    if not aircraft_id.strip() or aircraft_id != aircraft_id.strip() or "," in aircraft_id:
+        raise t.error(
+            "id", f"expected a non-empty id without commas or outer spaces, got {aircraft_id!r}"
+        )
+    type_name = _aircraft_type(t, "type", types)
+    equipage = t.enum("equipage", Equipage, Equipage.COOPERATIVE)
+    address: int | None = None
+    if "address" in t.data:
+        address = t.integer("address", 0, lo=0, hi=ADDRESS_MAX)
+    x_nm = t.number("x_nm", ok=COORD_NM, unit="NM")
+    y_nm = t.number("y_nm", ok=COORD_NM, unit="NM")
+    alt_ft = t.number("alt_ft", ok=ALT_FT, unit="ft")
+    speed_kt = t.number("speed_kt", ok=SPEED_KT, unit="kt")
+    vs_fpm = t.number("vs_fpm", 0.0, ok=_Range(-VS_MAX_FPM, VS_MAX_FPM), unit="ft/min")
+    planned_vs_fpm = t.number(
+        "planned_vs_fpm",
+        max(abs(vs_fpm), DEFAULT_PLANNED_VS_FPM),
+        ok=_Range(0.0, VS_MAX_FPM, lo_open=True),
+        unit="ft/min",
+    )
+    route = _parse_route(t, alt_ft)
+    pos_m = (x_nm * NM, y_nm * NM, alt_ft * FT)
+    if "heading_deg" in t.data:
+        heading_rad = t.number("heading_deg", ok=_Range(0.0, 360.0), unit="deg") * DEG
+        heading_rad = math.fmod(heading_rad, 2.0 * math.pi)
+    else:
+        de, dn = route[0].east_m - pos_m[0], route[0].north_m - pos_m[1]
+        if math.hypot(de, dn) < 1.0:
+            raise t.error(
+                "heading_deg",
+                "missing; expected a heading when the first waypoint is at the start position",
+            )
+        heading_rad = math.atan2(de, dn) % (2.0 * math.pi)
+    spec = AircraftSpec(
+        aircraft_id=aircraft_id,
+        type_name=type_name,
+        equipage=equipage,
+        address=0 if address is None else address,
+        pos_m=pos_m,
+        heading_rad=heading_rad,
+        speed_mps=speed_kt * KT,
+        vs_mps=vs_fpm * FPM,
+        planned_vs_mps=planned_vs_fpm * FPM,
+        route=route,
+    )
+    return spec, address
+
+
+def _parse_route(t: _Table, start_alt_ft: float) -> tuple[Waypoint, ...]:
+    raw = t.array("route")
+    if not raw:
+        raise t.error("route", "empty route; expected at least one waypoint {x_nm, y_nm}")
+    waypoints = []
+    alt_ft = start_alt_ft
+    for j in range(len(raw)):
+        w = t.sub("route", j)
+        w.check_keys(WAYPOINT_KEYS)
+        x_nm = w.number("x_nm", ok=COORD_NM, unit="NM")
+        y_nm = w.number("y_nm", ok=COORD_NM, unit="NM")
+        alt_ft = w.number("alt_ft", alt_ft, ok=ALT_FT, unit="ft")
+        waypoints.append(Waypoint(east_m=x_nm * NM, north_m=y_nm * NM, alt_m=alt_ft * FT))
+    return tuple(waypoints)
+
+
+def _parse_generator(t: _Table, seed: int, types: list[str]) -> tuple[AircraftSpec, ...]:
+    kind = t.string("kind")
+    if kind not in GENERATOR_KINDS:
+        allowed = ", ".join(repr(k) for k in GENERATOR_KINDS)
+        raise t.error("kind", f"unknown generator {kind!r}; expected one of {allowed}")
+    t.check_keys(POLYGON_KEYS)
+    if "n" not in t.data:
+        raise t.error("n", f"missing; expected an integer in [2, {POLYGON_N_MAX}]")
+    n = t.integer("n", 0, lo=2, hi=POLYGON_N_MAX)
+    radius_nm = t.number("radius_nm", 90.0, ok=_Range(0.0, COORD_MAX_NM, lo_open=True), unit="NM")
+    speed_kt = t.number("speed_kt", 420.0, ok=SPEED_KT, unit="kt")
+    if "alt_choices_ft" in t.data:
+        raw = t.array("alt_choices_ft")
+        if not raw:
+            raise t.error("alt_choices_ft", "expected at least one altitude")
+        choices = _Table(t.source, {str(j): v for j, v in enumerate(raw)}, "")
+        alt_choices_ft = []
+        for j in range(len(raw)):
+            try:
+                alt_choices_ft.append(choices.number(str(j), ok=ALT_FT, unit="ft"))
+            except InputError as exc:
+                raise t.error(f"alt_choices_ft[{j}]", exc.message) from None
+    else:
+        alt_choices_ft = [26_000.0, 34_000.0]
+    centre_alt_ft = t.number("centre_alt_ft", 30_000.0, ok=ALT_FT, unit="ft")
+    vs_spread = t.number("vs_spread", 1.6, ok=_Range(1.0, 100.0))
+    type_name = _aircraft_type(t, "type", types, "A320")
+    equipage = t.enum("equipage", Equipage, Equipage.COOPERATIVE)
+    return generators.polygon(
+        n,
+        radius_m=radius_nm * NM,
+        speed_mps=speed_kt * KT,
+        alt_choices_m=[a * FT for a in alt_choices_ft],
+        centre_alt_m=centre_alt_ft * FT,
+        vs_spread=vs_spread,
+        seed=seed,
+        type_name=type_name,
+        equipage=equipage,
+    )
+
+
+def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
+    """The TOML document (as a dict) that :func:`parse_scenario` reads back as ``scenario``.
+
+    Generated traffic comes out as its [[aircraft]] list. Values are converted back to the
+    edge units, so a round trip is exact up to floating-point rounding.
+    """
+    logic: dict[str, Any] = {}
+    for key, (field_name, factor, _, _) in LOGIC_NUMBERS.items():
+        logic[key] = getattr(scenario.logic, field_name) / factor
+    for key in _logic_generic_fields():
+        v = getattr(scenario.logic, key)
+        logic[key] = v.value if isinstance(v, Enum) else v
+    aircraft = []
+    for a in scenario.aircraft:
+        aircraft.append(
+            {
+                "id": a.aircraft_id,
+                "type": a.type_name,
+                "equipage": a.equipage.value,
+                "address": a.address,
+                "x_nm": a.pos_m[0] / NM,
+                "y_nm": a.pos_m[1] / NM,
+                "alt_ft": a.pos_m[2] / FT,
+                "heading_deg": a.heading_rad / DEG,
+                "speed_kt": a.speed_mps / KT,
+                "vs_fpm": a.vs_mps / FPM,
+                "planned_vs_fpm": a.planned_vs_mps / FPM,
+                "route": [
+                    {"x_nm": w.east_m / NM, "y_nm": w.north_m / NM, "alt_ft": w.alt_m / FT}
+                    for w in a.route
+                ],
+            }
+        )
+    return {
+        "name": scenario.name,
+        "description": scenario.description,
+        "duration_s": scenario.duration_s,
+        "cycle_s": scenario.cycle_s,
+        "seed": scenario.seed,
+        "model": scenario.model.value,
+        "resolver": scenario.logic.resolver.value,
+        "reference": {"lat_deg": scenario.ref_lat_deg, "lon_deg": scenario.ref_lon_deg},
+        "logic": logic,
+        "aircraft": aircraft,
+    }
