@@ -58,9 +58,9 @@ class LogicParams:
     vmax_mps: float = 8.0 * 1852.0 / 60.0  # the paper's 8 NM/min, for LOOKAHEAD
     # Scaling (eta) of each potential for a cooperative intruder, m/s^2: U is an
     # acceleration. U^p = eta_p * (p0/(p - p0) - p0/(p1 - p0)).
-    eta_tau_mps2: float = 0.5
-    eta_s_mps2: float = 0.5
-    eta_d_mps2: float = 0.5
+    eta_tau_mps2: float = 1.0
+    eta_s_mps2: float = 1.0
+    eta_d_mps2: float = 1.0
     passive_factor: float = 2.0  # eta(passive) = passive_factor * eta(cooperative)
     saturation: Saturation = Saturation.PAIR
     # Sliding direction strategy.

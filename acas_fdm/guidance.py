@@ -1,0 +1,75 @@
+"""Guidance: the logic's acceleration command -> setpoints within each type's envelope.
+
+- bank angle ``atan(a_lat / g)`` (``a_lat`` the command's component to the right of the
+  ground track), within the bank limit and the load-factor limit;
+- vertical-speed target ``v_z + a_z * cycle``, the change rate-limited by the vertical
+  acceleration bound, within the climb and descent limits;
+- true-airspeed target ``V + a_long * cycle``, the change limited by the longitudinal
+  acceleration bound, within the CAS / Mach range at the current altitude.
+
+Route following is the same path: the attractive force is part of the command, so an
+aircraft flies its plan when nothing threatens it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from acas_fdm.atmosphere import cas_to_tas, speed_of_sound
+from acas_fdm.dynamics.base import Envelope, FleetState, Setpoints
+from acas_fdm.units import G0
+
+F64 = NDArray[np.float64]
+
+
+@dataclass(frozen=True, slots=True)
+class EnvelopeArrays:
+    """Struct-of-arrays view of the envelopes of all aircraft (SI)."""
+
+    bank_limit_rad: F64
+    roll_rate_rad_s: F64
+    max_load_factor: F64
+    vs_max_mps: F64
+    vs_min_mps: F64
+    vert_accel_max_mps2: F64
+    long_accel_max_mps2: F64
+    cas_min_mps: F64
+    cas_max_mps: F64
+    mach_max: F64
+    avoid_accel_max_mps2: F64
+
+    @classmethod
+    def of(cls, envelopes: list[Envelope]) -> EnvelopeArrays:
+        names = cls.__dataclass_fields__
+        return cls(**{k: np.array([getattr(e, k) for e in envelopes]) for k in names})
+
+    def tas_limits(self, alt_m: F64) -> tuple[F64, F64]:
+        tas_min = cas_to_tas(self.cas_min_mps, alt_m)
+        tas_max = np.minimum(
+            cas_to_tas(self.cas_max_mps, alt_m), self.mach_max * speed_of_sound(alt_m)
+        )
+        return tas_min, np.maximum(tas_max, tas_min)
+
+
+def setpoints(accel_mps2: F64, state: FleetState, env: EnvelopeArrays, cycle_s: float) -> Setpoints:
+    vel = state.vel_mps
+    vh = vel[:, :2]
+    speed = np.linalg.norm(vh, axis=-1)
+    safe = np.where(speed > 1e-6, speed, 1.0)
+    track = vh / safe[:, None]
+    right = np.stack([track[:, 1], -track[:, 0]], axis=-1)
+    a_h = accel_mps2[:, :2]
+    a_lat = np.einsum("ij,ij->i", a_h, right)
+    a_long = np.einsum("ij,ij->i", a_h, track)
+    bank_load = np.arccos(1.0 / np.maximum(env.max_load_factor, 1.0 + 1e-9))
+    bank_max = np.minimum(env.bank_limit_rad, bank_load)
+    bank = np.clip(np.arctan(a_lat / G0), -bank_max, bank_max)
+    dvz = np.clip(accel_mps2[:, 2], -env.vert_accel_max_mps2, env.vert_accel_max_mps2) * cycle_s
+    vs = np.clip(vel[:, 2] + dvz, env.vs_min_mps, env.vs_max_mps)
+    dv = np.clip(a_long, -env.long_accel_max_mps2, env.long_accel_max_mps2) * cycle_s
+    tas_min, tas_max = env.tas_limits(state.pos_m[:, 2])
+    tas = np.clip(speed + dv, tas_min, tas_max)
+    return Setpoints(bank_rad=bank, vs_mps=vs, tas_mps=tas)

@@ -1,0 +1,54 @@
+"""The attractive force: the paper's "effect of an autopilot" pulling each aircraft to
+the next waypoint of its flight plan at the planned speed and altitude profile.
+
+The paper never gives the law; this one is a first-order velocity tracker:
+- horizontal: desired velocity = planned speed towards the next waypoint (or along the
+  current track once the route is flown), ``a_h = (v_des - v_h) / T``;
+- vertical: desired vertical speed = the planned rate towards the target altitude,
+  reduced proportionally near it, ``a_z = (vz_des - v_z) / T_z``;
+- the whole capped at ``att_accel_max_mps2``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from acas_fdm.logic.params import LogicParams
+
+F64 = NDArray[np.float64]
+B = NDArray[np.bool_]
+
+
+def desired_vertical_speed(alt_error_m: F64, planned_vs_mps: F64, params: LogicParams) -> F64:
+    """Planned climb/descent rate towards the target, reduced proportionally near it."""
+    demand = params.att_alt_gain_per_s * alt_error_m
+    return np.clip(demand, -planned_vs_mps, planned_vs_mps)
+
+
+def attractive_force(
+    pos_m: F64,
+    vel_mps: F64,
+    target_m: F64,
+    has_target: B,
+    speed_mps: F64,
+    planned_vs_mps: F64,
+    params: LogicParams,
+) -> F64:
+    """(N, 3) attractive acceleration. ``target_m`` (N, 3) is the next waypoint (its
+    altitude is the target altitude even when ``has_target`` is False)."""
+    to_wp = target_m[:, :2] - pos_m[:, :2]
+    dist = np.linalg.norm(to_wp, axis=-1, keepdims=True)
+    vh = vel_mps[:, :2]
+    vh_norm = np.linalg.norm(vh, axis=-1, keepdims=True)
+    track = np.where(vh_norm > 1e-6, vh / np.where(vh_norm > 1e-6, vh_norm, 1.0), 0.0)
+    towards = np.where(dist > 1e-6, to_wp / np.where(dist > 1e-6, dist, 1.0), track)
+    direction = np.where(has_target[:, None], towards, track)
+    v_des = direction * speed_mps[:, None]
+    a_h = (v_des - vh) / params.att_time_constant_s
+    vz_des = desired_vertical_speed(target_m[:, 2] - pos_m[:, 2], planned_vs_mps, params)
+    a_z = (vz_des - vel_mps[:, 2]) / params.att_vs_time_constant_s
+    a = np.concatenate([a_h, a_z[:, None]], axis=-1)
+    norm = np.linalg.norm(a, axis=-1, keepdims=True)
+    cap = params.att_accel_max_mps2
+    return np.where(norm > cap, a * (cap / np.where(norm > 0.0, norm, 1.0)), a)

@@ -1,0 +1,207 @@
+"""Conflict detection: the parameters tau, s, d of every pair, their potentials, the
+dominating potential and its analytic gradient with respect to own position.
+
+Pairwise arrays are (N, N) (or (N, N, 3)); entry ``[i, j]`` is own aircraft ``i`` looking
+at intruder ``j``: ``r = x_j - x_i``, ``w = v_j - v_i``. The diagonal is masked out.
+
+Readings (DESIGN.md section 2):
+- scaled distance ``d = sqrt(r^T D r)``, ``D = diag(1, 1, rho^2)``, ``rho = h0 / v0``;
+- virtual collision time ``tau = -d^2 / (r^T D w)`` for closing pairs only;
+- time spacing ``s = min>0(s_i, s_j)`` with ``s_i = d^2 / (r^T D v_i)`` (time for ``i`` to
+  reach ``j``'s position if ``j`` stood still) and ``s_j = -d^2 / (r^T D v_j)`` likewise
+  for ``j``: symmetric in ``i, j``, small in overtaking, large in head-on;
+- potential ``U^p = eta_p (p0 / (p - p0) - p0 / (p1 - p0))`` in the reaction volume
+  ``p0 < p <= p1 = k p0`` (dimensionless bracket, so ``U`` is an acceleration in m/s^2),
+  saturated at the aircraft's avoidance-acceleration limit, which is also its value in
+  the protection volume ``p <= p0``; ``U = max(U^tau, U^s, U^d)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from acas_fdm.logic.params import LogicParams
+
+F64 = NDArray[np.float64]
+B = NDArray[np.bool_]
+I64 = NDArray[np.int64]
+
+TAU, S, DIST = 0, 1, 2  # index of each parameter in the stacked arrays
+TERM_NAMES = ("tau", "s", "d")
+
+
+@dataclass(frozen=True, slots=True)
+class PairParameters:
+    """tau, s, d of every pair and what the gradients need. Non-finite tau / s means the
+    criterion does not apply (not closing / nobody moving towards the other)."""
+
+    r: F64  # (N, N, 3) x_j - x_i
+    w: F64  # (N, N, 3) v_j - v_i
+    dr: F64  # (N, N, 3) D r
+    d2: F64  # (N, N) squared scaled distance
+    d: F64  # (N, N)
+    q: F64  # (N, N) r^T D w
+    p_own: F64  # (N, N) r^T D v_i
+    p_oth: F64  # (N, N) r^T D v_j
+    tau: F64  # (N, N)
+    s: F64  # (N, N)
+    s_own_active: B  # (N, N) s comes from s_i (own motion), else from s_j
+    offdiag: B  # (N, N)
+
+
+def scale_vector(params: LogicParams) -> F64:
+    return np.array([1.0, 1.0, params.rho**2])
+
+
+def pair_parameters(pos_m: F64, vel_mps: F64, params: LogicParams) -> PairParameters:
+    """The three significant parameters (paper 3.1) for every ordered pair."""
+    n = pos_m.shape[0]
+    dvec = scale_vector(params)
+    r = pos_m[None, :, :] - pos_m[:, None, :]
+    w = vel_mps[None, :, :] - vel_mps[:, None, :]
+    dr = r * dvec
+    d2 = np.einsum("ijk,ijk->ij", dr, r)
+    d = np.sqrt(d2)
+    q = np.einsum("ijk,ijk->ij", dr, w)
+    p_own = np.einsum("ijk,ik->ij", dr, vel_mps)
+    p_oth = np.einsum("ijk,jk->ij", dr, vel_mps)
+    offdiag = ~np.eye(n, dtype=bool)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        tau = np.where((q < 0.0) & offdiag, -d2 / q, np.inf)
+        s_own = np.where((p_own > 0.0) & offdiag, d2 / p_own, np.inf)
+        s_oth = np.where((p_oth < 0.0) & offdiag, -d2 / p_oth, np.inf)
+    s_own_active = s_own <= s_oth
+    s = np.minimum(s_own, s_oth)
+    return PairParameters(
+        r=r,
+        w=w,
+        dr=dr,
+        d2=d2,
+        d=d,
+        q=q,
+        p_own=p_own,
+        p_oth=p_oth,
+        tau=tau,
+        s=s,
+        s_own_active=s_own_active,
+        offdiag=offdiag,
+    )
+
+
+def minima(params: LogicParams) -> F64:
+    """p0 of (tau, s, d): the protection volume."""
+    return np.array([params.tau0_s, params.s0_s, params.h0_m])
+
+
+def etas(params: LogicParams) -> F64:
+    return np.array([params.eta_tau_mps2, params.eta_s_mps2, params.eta_d_mps2])
+
+
+def stacked(pp: PairParameters) -> F64:
+    """(N, N, 3) array of (tau, s, d)."""
+    return np.stack([pp.tau, pp.s, pp.d], axis=-1)
+
+
+def protection(pp: PairParameters, params: LogicParams) -> B:
+    """(N, N, 3) which criterion is inside its protection volume (p < p0): a conflict."""
+    return (stacked(pp) < minima(params)) & pp.offdiag[..., None]
+
+
+def potential_terms(pp: PairParameters, params: LogicParams, eta_scale: F64) -> F64:
+    """(N, N, 3) unsaturated potentials U^tau, U^s, U^d; +inf inside the protection
+    volume, 0 beyond the threshold. ``eta_scale`` (N, N) multiplies eta per pair (the
+    passive factor)."""
+    p = stacked(pp)
+    p0 = minima(params)
+    k = params.ratio()
+    eta = etas(params)[None, None, :] * eta_scale[..., None]
+    x = p / p0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        if k > 1.0:
+            raw = eta * (1.0 / (x - 1.0) - 1.0 / (k - 1.0))
+            u = np.where((x > 1.0) & (x <= k), raw, 0.0)
+        else:
+            u = np.zeros_like(p)
+    u = np.where(x <= 1.0, np.inf, u)
+    return np.where(pp.offdiag[..., None], u, 0.0)
+
+
+@dataclass(frozen=True, slots=True)
+class Potential:
+    u: F64  # (N, N) U_ij, saturated at the own aircraft's limit; 0 on the diagonal
+    u_raw: F64  # (N, N) before saturation (+inf in the protection volume)
+    dominant: I64  # (N, N) index (TAU, S, DIST) of the dominating term
+    grad: F64  # (N, N, 3) gradient of the dominating potential wrt own position (NaN
+    # inside the protection volume, where U is infinite before saturation)
+    normal: F64  # (N, N, 3) unit vector along that gradient (defined inside too)
+    active: B  # (N, N) U_ij > 0
+
+
+def dominant_term(terms: F64, pp: PairParameters, params: LogicParams) -> I64:
+    """Index of the dominating term: the deepest inside protection, else the largest U."""
+    x = stacked(pp) / minima(params)
+    inside = x <= 1.0
+    deepest = np.argmin(np.where(inside, x, np.inf), axis=-1)
+    largest = np.argmax(np.where(inside, 0.0, terms), axis=-1)
+    return np.where(inside.any(axis=-1), deepest, largest)
+
+
+def parameter_gradients(pp: PairParameters, params: LogicParams, vel_mps: F64) -> F64:
+    """(N, N, 3, 3): gradient of tau, s, d with respect to own position x_i.
+
+    With ``q = r^T D w``: ``grad tau = 2 D r / q - d^2 D w / q^2`` (not along the line of
+    sight; guarded as q -> 0 near closest approach). ``s`` uses whichever of ``s_i``,
+    ``s_j`` is active. ``grad d = -D r / d``. Written so that the (j, i) entry is
+    exactly the negation of the (i, j) entry in floating point.
+    """
+    dvec = scale_vector(params)
+    dr = pp.dr
+    d2 = pp.d2[..., None]
+    dw = pp.w * dvec
+    wnorm = np.sqrt(np.einsum("ijk,ijk->ij", dw, pp.w))
+    guard = params.grad_guard * pp.d * wnorm
+    q = np.where(np.abs(pp.q) < guard, -guard, pp.q)
+    q = np.where(q == 0.0, -1.0, q)[..., None]
+    g_tau = (2.0 * dr * q - d2 * dw) / (q * q)
+    dv_own = np.broadcast_to(vel_mps[:, None, :] * dvec, dr.shape)
+    dv_oth = np.broadcast_to(vel_mps[None, :, :] * dvec, dr.shape)
+    p_own = np.where(pp.p_own == 0.0, 1.0, pp.p_own)[..., None]
+    p_oth = np.where(pp.p_oth == 0.0, -1.0, pp.p_oth)[..., None]
+    g_s_own = -(2.0 * dr * p_own - d2 * dv_own) / (p_own * p_own)
+    g_s_oth = (2.0 * dr * p_oth - d2 * dv_oth) / (p_oth * p_oth)
+    g_s = np.where(pp.s_own_active[..., None], g_s_own, g_s_oth)
+    dsafe = np.where(pp.d == 0.0, 1.0, pp.d)[..., None]
+    g_d = -dr / dsafe
+    return np.stack([g_tau, g_s, g_d], axis=-2)
+
+
+def potential(
+    pp: PairParameters,
+    params: LogicParams,
+    vel_mps: F64,
+    eta_scale: F64,
+    u_max_mps2: F64,
+    visible: B,
+) -> Potential:
+    """U_ij (saturated at own ``u_max_mps2`` (N,)) and the gradient of its dominating
+    term. Invisible pairs (beyond the range) have U = 0."""
+    terms = potential_terms(pp, params, eta_scale)
+    dom = dominant_term(terms, pp, params)
+    u_raw = np.take_along_axis(terms, dom[..., None], axis=-1)[..., 0]
+    u_raw = np.where(visible, u_raw, 0.0)
+    u = np.minimum(u_raw, u_max_mps2[:, None])
+    grads_p = parameter_gradients(pp, params, vel_mps)
+    g_p = np.take_along_axis(grads_p, dom[..., None, None], axis=-2)[..., 0, :]
+    # dU/dp < 0 everywhere in the reaction volume: grad U points along -grad p.
+    p = np.take_along_axis(stacked(pp), dom[..., None], axis=-1)[..., 0]
+    p0 = minima(params)[dom]
+    eta = etas(params)[dom] * eta_scale
+    with np.errstate(divide="ignore", invalid="ignore"):
+        du_dp = np.where(p > p0, -eta * p0 / (p - p0) ** 2, np.nan)
+    grad = du_dp[..., None] * g_p
+    norm = np.linalg.norm(g_p, axis=-1, keepdims=True)
+    normal = np.where(norm > 0.0, -g_p / np.where(norm > 0.0, norm, 1.0), 0.0)
+    return Potential(u=u, u_raw=u_raw, dominant=dom, grad=grad, normal=normal, active=u > 0.0)

@@ -1,0 +1,108 @@
+"""The resulting command of every aircraft: attractive force plus the sum of the pair
+forces of the selected resolver (``sff``, ``repulsive`` or ``none``)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from acas_fdm.logic.attractive import attractive_force
+from acas_fdm.logic.field import PairParameters, Potential, pair_parameters, potential
+from acas_fdm.logic.params import LogicParams, Resolver, Saturation
+from acas_fdm.logic.sliding import MODE_NONE, MODE_REPULSIVE, sliding_directions
+
+F64 = NDArray[np.float64]
+B = NDArray[np.bool_]
+I64 = NDArray[np.int64]
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Traffic:
+    """The traffic picture every aircraft receives, as ADS-B would give it (all aircraft
+    at once, SI, simulation frame). Accelerations are estimated from the velocity
+    history by the receiver, identically for own aircraft and intruders."""
+
+    pos_m: F64  # (N, 3)
+    vel_mps: F64  # (N, 3)
+    acc_mps2: F64  # (N, 3)
+    cooperative: B  # (N,) equipped with the same logic
+    address: I64  # (N,) 24-bit addresses
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Plan:
+    """What the attractive force pulls towards, per aircraft."""
+
+    target_m: F64  # (N, 3) next waypoint
+    has_target: B  # (N,) False once the route is flown (hold track and altitude)
+    speed_mps: F64  # (N,) planned speed
+    planned_vs_mps: F64  # (N,) planned climb/descent rate magnitude
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Avoidance:
+    force: F64  # (N, 3) summed avoidance force per aircraft
+    pair_force: F64  # (N, N, 3) force on i due to j
+    mode: I64  # (N, N) MODE_* per pair
+    pairs: PairParameters
+    potential: Potential
+    visible: B  # (N, N) within the detection range
+
+
+def visibility(pos_m: F64, params: LogicParams) -> B:
+    """Intruders within the detection range R (slant distance); never oneself."""
+    r = pos_m[None, :, :] - pos_m[:, None, :]
+    dist = np.linalg.norm(r, axis=-1)
+    return (dist <= params.range_m) & ~np.eye(len(pos_m), dtype=bool)
+
+
+def avoidance(traffic: Traffic, params: LogicParams, u_max_mps2: F64) -> Avoidance:
+    """Pair forces of the resolver in ``params.resolver``; passive aircraft do not avoid."""
+    pos, vel = traffic.pos_m, traffic.vel_mps
+    n = len(pos)
+    pp = pair_parameters(pos, vel, params)
+    visible = visibility(pos, params)
+    eta_scale = np.where(traffic.cooperative[None, :], 1.0, params.passive_factor)
+    eta_scale = np.broadcast_to(eta_scale, (n, n))
+    pot = potential(pp, params, vel, eta_scale, u_max_mps2, visible)
+    avoiding = pot.active & traffic.cooperative[:, None]
+    if params.resolver is Resolver.NONE:
+        unit = np.zeros((n, n, 3))
+        mode = np.full((n, n), MODE_NONE, dtype=np.int64)
+    elif params.resolver is Resolver.REPULSIVE:
+        unit = -pot.normal
+        mode = np.full((n, n), MODE_REPULSIVE, dtype=np.int64)
+    else:
+        dirs = sliding_directions(
+            pot.normal, pp.r, vel, traffic.acc_mps2, traffic.cooperative, traffic.address, params
+        )
+        unit, mode = dirs.unit, dirs.mode
+    pair_force = np.where(avoiding[..., None], unit * pot.u[..., None], 0.0)
+    mode = np.where(avoiding, mode, MODE_NONE)
+    force = pair_force.sum(axis=1)
+    if params.saturation is Saturation.SUM:
+        norm = np.linalg.norm(force, axis=-1, keepdims=True)
+        cap = u_max_mps2[:, None]
+        force = np.where(norm > cap, force * cap / np.where(norm > 0.0, norm, 1.0), force)
+    return Avoidance(
+        force=force, pair_force=pair_force, mode=mode, pairs=pp, potential=pot, visible=visible
+    )
+
+
+def commands(
+    traffic: Traffic, plan: Plan, params: LogicParams, u_max_mps2: F64
+) -> tuple[F64, Avoidance]:
+    """The acceleration command of every aircraft, ``a_i = F_att + sum_j F_ij``."""
+    att = attractive_force(
+        traffic.pos_m,
+        traffic.vel_mps,
+        plan.target_m,
+        plan.has_target,
+        plan.speed_mps,
+        plan.planned_vs_mps,
+        params,
+    )
+    avo = avoidance(traffic, params, u_max_mps2)
+    return att + avo.force, avo

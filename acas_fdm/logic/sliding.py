@@ -1,0 +1,164 @@
+"""Conflict resolution: the direction of the force each pair exerts (paper 4.2 and 5.2).
+
+The sliding force lies in the plane tangent to the equipotential through own aircraft
+(``F . grad U = 0``) and has norm ``U``. Which tangent direction:
+
+Passive intruder (paper 4.2):
+1. own aircraft climbing/descending towards the intruder (``|v_z| >`` threshold): the
+   negated projection of its vertical velocity (or acceleration) onto the tangent
+   plane: level off first;
+2. otherwise along ``l = grad U x z`` (tangent plane meets horizontal plane), signed by
+   own horizontal velocity (or acceleration) projected on ``l``; a tie (no projection)
+   follows the rules of the air: turn right of own heading.
+
+Cooperative intruder (paper 5.2), forces symmetrical by construction (``F_ji = -F_ij``),
+each computed by its own aircraft from what both observe:
+- exactly one climbs/descends towards the other: that one levels off, the other gets
+  the opposite force;
+- both do: both level off, signed by the vertical *relative* velocity;
+- otherwise along ``l``, signed by the *relative* horizontal velocity (or acceleration)
+  ``v_i - v_j``, which flips sign with ``l`` when ``j`` computes; a tie uses a tie-break
+  both sides compute identically (:class:`TieBreak`).
+
+For the pair (j, i) every quantity used here is the exact negation (or the same value)
+of the one for (i, j), so the antisymmetry holds in floating point, not just in theory.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from acas_fdm.logic.params import LogicParams, SignBy, TieBreak
+
+F64 = NDArray[np.float64]
+B = NDArray[np.bool_]
+I64 = NDArray[np.int64]
+
+# Mode of each pair's force, as recorded in reports.
+MODE_NONE, MODE_HORIZONTAL, MODE_TIE, MODE_LEVEL_OFF, MODE_REPULSIVE = 0, 1, 2, 3, 4
+MODE_NAMES = ("none", "horizontal", "tie", "level_off", "repulsive")
+
+_EPS = 1e-9
+
+
+@dataclass(frozen=True, slots=True)
+class Directions:
+    unit: F64  # (N, N, 3) unit force direction for own aircraft i due to intruder j
+    mode: I64  # (N, N) MODE_* of each pair
+
+
+def _sign(x: F64) -> F64:
+    return np.sign(x).astype(float)
+
+
+def _unit(v: F64) -> tuple[F64, F64]:
+    norm = np.linalg.norm(v, axis=-1)
+    safe = np.where(norm > _EPS, norm, 1.0)[..., None]
+    return v / safe, norm
+
+
+def signing_vectors(vel_mps: F64, acc_mps2: F64, params: LogicParams) -> F64:
+    """Per aircraft, the vector that signs the direction: velocity, or acceleration
+    (falling back on velocity component-wise where the acceleration is zero)."""
+    if params.sign_by is SignBy.VELOCITY:
+        return vel_mps
+    h_acc = np.linalg.norm(acc_mps2[:, :2], axis=-1, keepdims=True) > 1e-6
+    v_acc = np.abs(acc_mps2[:, 2:3]) > 1e-6
+    out = np.empty_like(vel_mps)
+    out[:, :2] = np.where(h_acc, acc_mps2[:, :2], vel_mps[:, :2])
+    out[:, 2:] = np.where(v_acc, acc_mps2[:, 2:], vel_mps[:, 2:])
+    return out
+
+
+def right_of_heading(vel_mps: F64) -> F64:
+    """(N, 3) unit horizontal vector to the right of each aircraft's ground track."""
+    right = np.stack([vel_mps[:, 1], -vel_mps[:, 0], np.zeros(len(vel_mps))], axis=-1)
+    return _unit(right)[0]
+
+
+def sliding_directions(
+    normal: F64,
+    r: F64,
+    vel_mps: F64,
+    acc_mps2: F64,
+    cooperative: B,
+    address: I64,
+    params: LogicParams,
+) -> Directions:
+    """Unit sliding direction of every pair; ``normal`` (N, N, 3) is the unit gradient of
+    the dominating potential, ``r`` (N, N, 3) the relative positions, ``cooperative`` the
+    intruder's equipage per aircraft."""
+    n = normal.shape[0]
+    ez = np.array([0.0, 0.0, 1.0])
+    coop = np.broadcast_to(cooperative[None, :], (n, n))
+    addr_i = np.broadcast_to(address[:, None], (n, n))
+    addr_j = np.broadcast_to(address[None, :], (n, n))
+    own_lower = addr_i < addr_j
+
+    # l = grad U x z: horizontal, in the tangent plane; right of the line of sight.
+    l_raw = np.stack([normal[..., 1], -normal[..., 0], np.zeros((n, n))], axis=-1)
+    l_hat, l_norm = _unit(l_raw)
+    right = right_of_heading(vel_mps)
+    # Degenerate gradient (vertical): any horizontal direction is tangent.
+    fallback = np.where(
+        coop[..., None],
+        np.where(own_lower[..., None], 1.0, -1.0) * np.array([1.0, 0.0, 0.0]),
+        np.broadcast_to(right[:, None, :], (n, n, 3)),
+    )
+    l_hat = np.where((l_norm > 1e-9)[..., None], l_hat, fallback)
+
+    sv = signing_vectors(vel_mps, acc_mps2, params)
+    sv_h = sv.copy()
+    sv_h[:, 2] = 0.0
+    rel_h = sv_h[:, None, :] - sv_h[None, :, :]  # i minus j
+    hv = np.where(coop[..., None], rel_h, np.broadcast_to(sv_h[:, None, :], (n, n, 3)))
+    proj = np.einsum("ijk,ijk->ij", l_hat, hv)
+    hv_norm = np.linalg.norm(hv, axis=-1)
+    tie = np.abs(proj) <= params.tie_tolerance * hv_norm
+    tie |= hv_norm <= 1e-6
+
+    # Tie-breaks.
+    rules_of_air = _sign(np.einsum("ijk,ik->ij", l_hat, right))  # turn right of heading
+    if params.tie_break is TieBreak.LOS_RIGHT:
+        coop_tie = np.ones((n, n))
+    else:
+        # The lower address follows the rules of the air, the other mirrors it.
+        own_rule = np.einsum("ijk,ik->ij", l_hat, right)
+        oth_rule = -np.einsum("ijk,jk->ij", l_hat, right)
+        coop_tie = _sign(np.where(own_lower, own_rule, oth_rule))
+    tie_sign = np.where(coop, coop_tie, rules_of_air)
+    tie_sign = np.where(tie_sign == 0.0, 1.0, tie_sign)
+    h_sign = np.where(tie, tie_sign, _sign(proj))
+    horizontal = h_sign[..., None] * l_hat
+
+    # Vertical: climbing or descending towards the other.
+    vz = vel_mps[:, 2]
+    dz = r[..., 2]  # z_j - z_i
+    thr = params.vs_threshold_mps
+    toward_own = (vz[:, None] * dz > 0.0) & (np.abs(vz)[:, None] > thr)
+    toward_oth = (vz[None, :] * (-dz) > 0.0) & (np.abs(vz)[None, :] > thr)
+    szv = sv[:, 2]
+    s_own = _sign(np.broadcast_to(szv[:, None], (n, n)))
+    s_oth = _sign(np.broadcast_to(szv[None, :], (n, n)))
+    s_rel = _sign(szv[:, None] - szv[None, :])
+    pez = ez - normal[..., 2:3] * normal
+    pez_hat, pez_norm = _unit(pez)
+    # Force = -sigma * P e_z (level off) for own; +sigma_oth * P e_z if the other levels off.
+    v_coef = np.where(
+        coop,
+        np.where(
+            toward_own & toward_oth,
+            -s_rel,
+            np.where(toward_own, -s_own, np.where(toward_oth, s_oth, 0.0)),
+        ),
+        np.where(toward_own, -s_own, 0.0),
+    )
+    vertical_ok = (v_coef != 0.0) & (pez_norm > 1e-6)
+    vertical = v_coef[..., None] * pez_hat
+
+    unit = np.where(vertical_ok[..., None], vertical, horizontal)
+    mode = np.where(vertical_ok, MODE_LEVEL_OFF, np.where(tie, MODE_TIE, MODE_HORIZONTAL))
+    return Directions(unit=unit, mode=mode.astype(np.int64))

@@ -1,0 +1,186 @@
+"""Separation monitor: losses of separation (ATC sense), protection-volume entries (the
+paper's "conflict", tau and s included) and NMAC (ACAS sense), per pair, as events.
+
+LoS and NMAC are checked continuously between two cycles under straight-line motion
+of the relative position (a 10 s cycle moves a head-on pair by 4 km); the protection
+volume is checked at the cycle samples.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from acas_fdm.logic.field import PairParameters, protection
+from acas_fdm.logic.params import LogicParams
+from acas_fdm.units import FT
+
+F64 = NDArray[np.float64]
+B = NDArray[np.bool_]
+
+NMAC_H_M = 500.0 * FT
+NMAC_V_M = 100.0 * FT
+KINDS = ("los", "protection", "nmac")
+
+
+def min_horizontal_while_vertical(r0: F64, r1: F64, v_limit_m: float) -> tuple[F64, F64]:
+    """For relative positions moving linearly from ``r0`` to ``r1`` (M, 3): the minimum
+    horizontal distance over the part of the segment where |dz| < v_limit (inf where it
+    never is), and the fraction of the segment where it occurs."""
+    dz0, dz1 = r0[:, 2], r1[:, 2]
+    ddz = dz1 - dz0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ta = (-v_limit_m - dz0) / ddz
+        tb = (v_limit_m - dz0) / ddz
+    lo = np.where(ddz != 0.0, np.minimum(ta, tb), np.where(np.abs(dz0) < v_limit_m, 0.0, np.inf))
+    hi = np.where(ddz != 0.0, np.maximum(ta, tb), np.where(np.abs(dz0) < v_limit_m, 1.0, -np.inf))
+    lo = np.clip(lo, 0.0, 1.0)
+    hi = np.clip(hi, 0.0, 1.0)
+    ok = (lo < hi) | ((lo == hi) & (np.abs(dz0 + lo * ddz) < v_limit_m))
+    h0, dh = r0[:, :2], r1[:, :2] - r0[:, :2]
+    a = np.einsum("ij,ij->i", dh, dh)
+    b = np.einsum("ij,ij->i", h0, dh)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_star = np.where(a > 0.0, -b / a, 0.0)
+    t = np.clip(t_star, lo, hi)
+    t = np.where(np.isfinite(t), t, 0.0)
+    hmin = np.linalg.norm(h0 + t[:, None] * dh, axis=-1)
+    return np.where(ok, hmin, np.inf), t
+
+
+@dataclass(slots=True, kw_only=True)
+class Event:
+    kind: str
+    i: int
+    j: int
+    start_s: float
+    end_s: float
+    min_h_m: float
+    min_v_m: float
+    closed: bool
+
+
+class _KindState:
+    """Open events of one kind, as arrays over the pairs (i < j)."""
+
+    def __init__(self, m: int) -> None:
+        self.open = np.zeros(m, dtype=bool)
+        self.start_s = np.zeros(m)
+        self.min_h_m = np.full(m, np.inf)
+        self.min_v_m = np.full(m, np.inf)
+        self.count = 0
+
+
+class SeparationMonitor:
+    """Vectorised over the pairs i < j; Python only touches pairs whose state changes."""
+
+    def __init__(self, params: LogicParams, n: int) -> None:
+        self.params = params
+        self.n = n
+        self.iu, self.ju = np.triu_indices(n, k=1)
+        m = len(self.iu)
+        self.kinds = {k: _KindState(m) for k in KINDS}
+        self.events: list[Event] = []
+        # Per pair: min horizontal while vertically closer than v0, min vertical while
+        # horizontally closer than h0, min slant distance; and when.
+        self.min_h_m = np.full(m, np.inf)
+        self.min_h_time_s = np.full(m, np.nan)
+        self.min_v_m = np.full(m, np.inf)
+        self.min_v_time_s = np.full(m, np.nan)
+        self.min_dist_m = np.full(m, np.inf)
+        self.min_dist_time_s = np.full(m, np.nan)
+        self._prev_pos: F64 | None = None
+        self._prev_t = 0.0
+
+    @property
+    def counts(self) -> dict[str, int]:
+        """Number of events of each kind so far (open ones included)."""
+        return {k: st.count for k, st in self.kinds.items()}
+
+    def pairs_in_state(self, kind: str) -> int:
+        """Distinct pairs that were ever in this state."""
+        closed = {(e.i, e.j) for e in self.events if e.kind == kind}
+        st = self.kinds[kind]
+        still = {(int(self.iu[k]), int(self.ju[k])) for k in np.flatnonzero(st.open)}
+        return len(closed | still)
+
+    def update(self, time_s: float, pos_m: F64, pp: PairParameters) -> list[Event]:
+        """Feed one cycle's state; returns the events that closed at this cycle."""
+        iu, ju = self.iu, self.ju
+        r1 = pos_m[ju] - pos_m[iu]
+        r0 = r1 if self._prev_pos is None else self._prev_pos[ju] - self._prev_pos[iu]
+        t_prev = self._prev_t if self._prev_pos is not None else time_s
+        p = self.params
+        los_h, t_los = min_horizontal_while_vertical(r0, r1, p.v0_m)
+        nmac_h, t_nmac = min_horizontal_while_vertical(r0, r1, NMAC_V_M)
+        h1 = np.linalg.norm(r1[:, :2], axis=-1)
+        v1 = np.abs(r1[:, 2])
+        dist = np.linalg.norm(r1, axis=-1)
+        v_los = np.abs(r0[:, 2] + t_los * (r1[:, 2] - r0[:, 2]))
+        v_nmac = np.abs(r0[:, 2] + t_nmac * (r1[:, 2] - r0[:, 2]))
+
+        better = los_h < self.min_h_m
+        self.min_h_m = np.where(better, los_h, self.min_h_m)
+        self.min_h_time_s = np.where(better, t_prev + t_los * (time_s - t_prev), self.min_h_time_s)
+        better = (h1 < p.h0_m) & (v1 < self.min_v_m)
+        self.min_v_m = np.where(better, v1, self.min_v_m)
+        self.min_v_time_s = np.where(better, time_s, self.min_v_time_s)
+        better = dist < self.min_dist_m
+        self.min_dist_m = np.where(better, dist, self.min_dist_m)
+        self.min_dist_time_s = np.where(better, time_s, self.min_dist_time_s)
+
+        prot = protection(pp, p).any(axis=-1)[iu, ju]
+        flags = {
+            "los": (los_h < p.h0_m, los_h, v_los),
+            "nmac": (nmac_h < NMAC_H_M, nmac_h, v_nmac),
+            "protection": (prot, h1, v1),
+        }
+        closed: list[Event] = []
+        for kind in KINDS:
+            now, mh, mv = flags[kind]
+            st = self.kinds[kind]
+            starting = now & ~st.open
+            st.count += int(starting.sum())
+            st.start_s = np.where(starting, time_s, st.start_s)
+            st.min_h_m = np.where(
+                starting, mh, np.where(now, np.minimum(st.min_h_m, mh), st.min_h_m)
+            )
+            st.min_v_m = np.where(
+                starting, mv, np.where(now, np.minimum(st.min_v_m, mv), st.min_v_m)
+            )
+            ending = st.open & ~now
+            for k in np.flatnonzero(ending):
+                e = self._event(kind, int(k), time_s, closed=True)
+                self.events.append(e)
+                closed.append(e)
+            st.open = now.copy()
+        self._prev_pos = pos_m.copy()
+        self._prev_t = time_s
+        return closed
+
+    def _event(self, kind: str, k: int, end_s: float, *, closed: bool) -> Event:
+        st = self.kinds[kind]
+        return Event(
+            kind=kind,
+            i=int(self.iu[k]),
+            j=int(self.ju[k]),
+            start_s=float(st.start_s[k]),
+            end_s=end_s,
+            min_h_m=float(st.min_h_m[k]),
+            min_v_m=float(st.min_v_m[k]),
+            closed=closed,
+        )
+
+    def close_all(self, time_s: float) -> list[Event]:
+        """Events still open at the end of the run (end = last time, closed=False)."""
+        out = []
+        for kind in KINDS:
+            st = self.kinds[kind]
+            for k in np.flatnonzero(st.open):
+                e = self._event(kind, int(k), time_s, closed=False)
+                self.events.append(e)
+                out.append(e)
+            st.open[:] = False
+        return out

@@ -1,0 +1,105 @@
+"""Flight plans: which waypoint each aircraft flies to, and when it has flown its route.
+
+A waypoint is captured when the aircraft is within ``capture_m`` of it or has passed
+abeam (along-track distance to go <= 0). The final waypoint counts as the destination
+*reached* only when captured within ``capture_m`` horizontally or passed abeam within
+``destination_tolerance_m``; after it the aircraft holds its track and altitude.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from acas_fdm.logic.attractive import desired_vertical_speed
+from acas_fdm.logic.params import LogicParams
+from acas_fdm.logic.resolve import Plan
+from acas_fdm.scenario import AircraftSpec
+
+F64 = NDArray[np.float64]
+
+
+class Routes:
+    def __init__(
+        self,
+        specs: tuple[AircraftSpec, ...],
+        params: LogicParams,
+        *,
+        capture_m: float = 2.0 * 1852.0,
+        destination_tolerance_m: float = 2.0 * 1852.0,
+    ) -> None:
+        self.params = params
+        self.capture_m = capture_m
+        self.tol_m = destination_tolerance_m
+        n = len(specs)
+        m = max(len(s.route) for s in specs) if specs else 0
+        self.wps = np.zeros((n, m, 3))
+        self.count = np.array([len(s.route) for s in specs], dtype=np.int64)
+        for i, s in enumerate(specs):
+            for k, w in enumerate(s.route):
+                self.wps[i, k] = (w.east_m, w.north_m, w.alt_m)
+        self.start = np.array([s.pos_m for s in specs], dtype=float).reshape(n, 3)
+        self.speed = np.array([s.speed_mps for s in specs], dtype=float)
+        self.planned_vs = np.array([s.planned_vs_mps for s in specs], dtype=float)
+        self.idx = np.zeros(n, dtype=np.int64)
+        self.leg_start = self.start[:, :2].copy()
+        self.done = np.zeros(n, dtype=bool)  # route flown (reached or missed)
+        self.reached = np.zeros(n, dtype=bool)
+        self.reached_time_s = np.full(n, np.nan)
+        self.hold_alt = np.zeros(n)
+        self.alt_plan = self.start[:, 2].copy()  # shadow of the planned altitude profile
+        legs = np.concatenate([self.start[:, None, :2], self.wps[:, :, :2]], axis=1)
+        seg = np.linalg.norm(np.diff(legs, axis=1), axis=-1)
+        mask = np.arange(m)[None, :] < self.count[:, None]
+        self.planned_length_m = (seg * mask).sum(axis=1)
+
+    def target(self) -> F64:
+        k = np.minimum(self.idx, self.count - 1)
+        return self.wps[np.arange(len(k)), k]
+
+    def update(self, time_s: float, pos_m: F64) -> F64:
+        """Advance waypoints captured by the current positions (possibly several).
+        Returns, per aircraft, the distance still to go to the final waypoint when it
+        was captured at this call (0 otherwise): the rest of the flown path."""
+        rest = np.zeros(len(self.idx))
+        for _ in range(int(self.count.max(initial=0))):
+            active = ~self.done
+            if not active.any():
+                return rest
+            tgt = self.target()[:, :2]
+            to_go = tgt - pos_m[:, :2]
+            dist = np.linalg.norm(to_go, axis=-1)
+            leg = tgt - self.leg_start
+            leg_len = np.linalg.norm(leg, axis=-1)
+            along = np.einsum("ij,ij->i", to_go, leg) / np.where(leg_len > 0, leg_len, 1.0)
+            passed = (along <= 0.0) & (leg_len > 0)
+            captured = active & ((dist <= self.capture_m) | passed)
+            if not captured.any():
+                return rest
+            final = captured & (self.idx == self.count - 1)
+            rest = np.where(final, dist, rest)
+            ok = final & ((dist <= self.capture_m) | (dist <= self.tol_m))
+            self.reached |= ok
+            self.reached_time_s = np.where(ok, time_s, self.reached_time_s)
+            self.hold_alt = np.where(final, self.target()[:, 2], self.hold_alt)
+            self.done |= final
+            moving = captured & ~final
+            self.leg_start = np.where(moving[:, None], tgt, self.leg_start)
+            self.idx = np.where(moving, self.idx + 1, self.idx)
+        return rest
+
+    def plan(self) -> Plan:
+        tgt = self.target().copy()
+        tgt[:, 2] = np.where(self.done, self.hold_alt, tgt[:, 2])
+        return Plan(
+            target_m=tgt,
+            has_target=~self.done,
+            speed_mps=self.speed,
+            planned_vs_mps=self.planned_vs,
+        )
+
+    def advance_plan_altitude(self, cycle_s: float) -> None:
+        """Fly the planned altitude profile alone (no avoidance) for one cycle."""
+        tgt = self.plan().target_m[:, 2]
+        vz = desired_vertical_speed(tgt - self.alt_plan, self.planned_vs, self.params)
+        self.alt_plan = self.alt_plan + vz * cycle_s
