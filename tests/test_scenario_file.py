@@ -23,7 +23,15 @@ from acas_fdm.scenario import AircraftSpec, Equipage, Model, Scenario
 from acas_fdm.units import FPM, FT, KT, NM
 
 ROOT = Path(__file__).resolve().parent.parent
-SCENARIOS = sorted((ROOT / "scenarios").glob("*.toml"))
+
+
+def _is_sweep(path: Path) -> bool:
+    """Sweep files (a top-level [sweep] table) live in scenarios/ too; they are not scenarios."""
+    with path.open("rb") as f:
+        return "sweep" in tomllib.load(f)
+
+
+SCENARIOS = [p for p in sorted((ROOT / "scenarios").glob("*.toml")) if not _is_sweep(p)]
 SHIPPED = {
     "headon",
     "headon-offset",
