@@ -374,6 +374,28 @@ def test_every_logic_field_has_a_key() -> None:
         assert f.name == "resolver" or f.name in mapped or f.name in keys, f.name
 
 
+def test_enum_and_bool_logic_options_are_settable(tmp_path: Path) -> None:
+    """Logic options (enums, booleans) are read under their own name, new ones included."""
+    defaults = LogicParams()
+    for f in dataclasses.fields(LogicParams):
+        default = getattr(defaults, f.name)
+        if f.name == "resolver" or not isinstance(default, Enum | bool):
+            continue
+        if isinstance(default, bool):
+            value: Any = not default
+            toml_value: Any = value
+        else:
+            value = next(m for m in type(default) if m is not default)
+            toml_value = value.value
+        data = tomllib.loads(BASE)
+        data["logic"] = {f.name: toml_value}
+        s = parse_scenario(data, tmp_path / "x.toml", "x")
+        assert getattr(s.logic, f.name) == value, f.name
+        data["logic"] = {f.name: 3.5}
+        with pytest.raises(InputError, match=rf"logic\.{f.name}: "):
+            parse_scenario(data, tmp_path / "x.toml", "x")
+
+
 def test_logic_keys_convert_at_the_edge(tmp_path: Path) -> None:
     text = (
         BASE
