@@ -31,6 +31,13 @@ class TieBreak(Enum):
     ADDRESS = "address"  # the lower 24-bit address takes +l
 
 
+class LevelOff(Enum):
+    """Shape of the level-off force (climbing/descending towards the intruder)."""
+
+    TANGENT = "tangent"  # paper literal: negated projection of e_z on the tangent plane
+    VERTICAL = "vertical"  # pure vertical force opposing the vertical motion
+
+
 class Saturation(Enum):
     """Where the avoidance acceleration limit applies."""
 
@@ -68,6 +75,12 @@ class LogicParams:
     tie_break: TieBreak = TieBreak.LOS_RIGHT
     tie_tolerance: float = 0.02  # |l . w_hat| below this is a tie
     vs_threshold_mps: float = 2.54  # 500 ft/min: "climbing or descending"
+    # The scaled distance makes U steep vertically, so the tangent-plane projection of
+    # e_z is almost horizontal (and points towards the intruder): VERTICAL levels off.
+    level_off: LevelOff = LevelOff.VERTICAL
+    # While an intruder threatens, the attractive force does not drive the aircraft
+    # vertically towards it (no saw-tooth between level-off and the planned climb).
+    hold_level_when_threatened: bool = True
     # Attractive force (the paper's "autopilot"), never given by the paper.
     att_time_constant_s: float = 20.0  # horizontal velocity error -> acceleration
     att_alt_gain_per_s: float = 0.05  # altitude error -> vertical speed demand

@@ -10,8 +10,8 @@ from numpy.typing import NDArray
 
 from acas_fdm.logic.attractive import attractive_force
 from acas_fdm.logic.field import PairParameters, Potential, pair_parameters, potential
-from acas_fdm.logic.params import LogicParams, Resolver, Saturation
-from acas_fdm.logic.sliding import MODE_NONE, MODE_REPULSIVE, sliding_directions
+from acas_fdm.logic.params import LevelOff, LogicParams, Resolver, Saturation
+from acas_fdm.logic.sliding import MODE_LEVEL_OFF, MODE_NONE, MODE_REPULSIVE, sliding_directions
 
 F64 = NDArray[np.float64]
 B = NDArray[np.bool_]
@@ -79,7 +79,17 @@ def avoidance(traffic: Traffic, params: LogicParams, u_max_mps2: F64) -> Avoidan
             pot.normal, pp.r, vel, traffic.acc_mps2, traffic.cooperative, traffic.address, params
         )
         unit, mode = dirs.unit, dirs.mode
-    pair_force = np.where(avoiding[..., None], unit * pot.u[..., None], 0.0)
+    magnitude = pot.u
+    if params.resolver is Resolver.SFF and params.level_off is LevelOff.VERTICAL:
+        # Cap per cycle: a level-off force never exceeds what cancels the vertical
+        # speed being levelled off within the vertical time constant (shared data:
+        # both aircraft of a pair compute the same cap).
+        vz = vel[:, 2]
+        rel = np.abs(vz[:, None] - vz[None, :])
+        fastest = np.maximum(np.abs(vz)[:, None], np.abs(vz)[None, :])
+        cap = np.maximum(rel, fastest) / params.att_vs_time_constant_s
+        magnitude = np.where(mode == MODE_LEVEL_OFF, np.minimum(pot.u, cap), pot.u)
+    pair_force = np.where(avoiding[..., None], unit * magnitude[..., None], 0.0)
     mode = np.where(avoiding, mode, MODE_NONE)
     force = pair_force.sum(axis=1)
     if params.saturation is Saturation.SUM:
@@ -105,4 +115,12 @@ def commands(
         params,
     )
     avo = avoidance(traffic, params, u_max_mps2)
+    if params.hold_level_when_threatened:
+        dz = avo.pairs.r[..., 2]  # z_j - z_i
+        toward = (avo.potential.active & (dz * att[:, None, 2] > 0.0)).any(axis=1)
+        toward &= traffic.cooperative
+        hold = -traffic.vel_mps[:, 2] / params.att_vs_time_constant_s
+        # The vertical-speed demand towards the threat is clamped to level flight.
+        att = att.copy()
+        att[:, 2] = np.where(toward, hold, att[:, 2])
     return att + avo.force, avo

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from acas_fdm.logic.params import LogicParams, SignBy, TieBreak
+from acas_fdm.logic.params import LevelOff, LogicParams, SignBy, TieBreak
 
 F64 = NDArray[np.float64]
 B = NDArray[np.bool_]
@@ -144,8 +144,11 @@ def sliding_directions(
     s_own = _sign(np.broadcast_to(szv[:, None], (n, n)))
     s_oth = _sign(np.broadcast_to(szv[None, :], (n, n)))
     s_rel = _sign(szv[:, None] - szv[None, :])
-    pez = ez - normal[..., 2:3] * normal
-    pez_hat, pez_norm = _unit(pez)
+    if params.level_off is LevelOff.TANGENT:
+        pez = ez - normal[..., 2:3] * normal
+        pez_hat, pez_norm = _unit(pez)
+    else:
+        pez_hat, pez_norm = np.broadcast_to(ez, (n, n, 3)), np.ones((n, n))
     # Force = -sigma * P e_z (level off) for own; +sigma_oth * P e_z if the other levels off.
     v_coef = np.where(
         coop,
