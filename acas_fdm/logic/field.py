@@ -69,7 +69,7 @@ def pair_parameters(pos_m: F64, vel_mps: F64, params: LogicParams) -> PairParame
     p_own = np.einsum("ijk,ik->ij", dr, vel_mps)
     p_oth = np.einsum("ijk,jk->ij", dr, vel_mps)
     offdiag = ~np.eye(n, dtype=bool)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(all="ignore"):
         tau = np.where((q < 0.0) & offdiag, -d2 / q, np.inf)
         s_own = np.where((p_own > 0.0) & offdiag, d2 / p_own, np.inf)
         s_oth = np.where((p_oth < 0.0) & offdiag, -d2 / p_oth, np.inf)
@@ -157,6 +157,11 @@ def parameter_gradients(pp: PairParameters, params: LogicParams, vel_mps: F64) -
     ``s_j`` is active. ``grad d = -D r / d``. Written so that the (j, i) entry is
     exactly the negation of the (i, j) entry in floating point.
     """
+    with np.errstate(all="ignore"):
+        return _parameter_gradients(pp, params, vel_mps)
+
+
+def _parameter_gradients(pp: PairParameters, params: LogicParams, vel_mps: F64) -> F64:
     dvec = scale_vector(params)
     dr = pp.dr
     d2 = pp.d2[..., None]

@@ -1,0 +1,140 @@
+"""The ``acas-fdm`` command line. Heavy imports live inside each subcommand so that
+``--help`` is instant. Bad input is one line on stderr and exit status 2."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+
+def _fly_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("scenario", type=Path, help="scenario TOML file")
+    p.add_argument(
+        "--model", choices=["jsbsim", "pointmass"], help="dynamics (default: the scenario's)"
+    )
+    p.add_argument(
+        "--resolver",
+        choices=["sff", "repulsive", "none"],
+        help="avoidance logic (default: the scenario's)",
+    )
+    p.add_argument("--out", type=Path, help="report folder (default: reports/<scenario name>)")
+    p.add_argument("--plot", action="store_true", help="also write tracks.png and separation.png")
+    p.add_argument("--workers", type=int, default=1, help="JSBSim worker processes (default 1)")
+    p.add_argument("--quiet", action="store_true", help="no summary table")
+
+
+def _fly(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
+    from acas_fdm.errors import InputError
+    from acas_fdm.io import load_scenario
+    from acas_fdm.logic.params import Resolver
+    from acas_fdm.scenario import Model
+    from acas_fdm.simulation import run
+
+    scenario = load_scenario(args.scenario)
+    if args.workers < 1:
+        raise InputError(None, "--workers", f"expected an integer >= 1, got {args.workers}")
+    if args.resolver:
+        scenario = replace(
+            scenario, logic=replace(scenario.logic, resolver=Resolver(args.resolver))
+        )
+    model = Model(args.model) if args.model else scenario.model
+    out = args.out if args.out is not None else Path("reports") / scenario.name
+    try:
+        result = run(scenario, out_dir=out, model=model, workers=args.workers)
+    except KeyboardInterrupt:
+        print(f"interrupted: reports in {out} are marked incomplete", file=sys.stderr)
+        return 130
+    if args.plot:
+        from acas_fdm.io.plots import plot_run
+
+        plot_run(out, scenario.logic.h0_m, scenario.logic.v0_m)
+    if not args.quiet:
+        from acas_fdm.io.summary import print_summary
+
+        print_summary(result, out)
+    return 0 if result.status == "complete" else 1
+
+
+def _validate_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("files", type=Path, nargs="+", help="scenario TOML files")
+
+
+def _validate(args: argparse.Namespace) -> int:
+    from acas_fdm.io import load_scenario
+
+    for f in args.files:
+        s = load_scenario(f)
+        print(
+            f"{f}: ok: {s.name}, {s.n} aircraft, {s.duration_s:g} s in cycles of {s.cycle_s:g} s, "
+            f"model {s.model.value}, resolver {s.logic.resolver.value}"
+        )
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="acas-fdm",
+        description="Symmetrical-force-field collision avoidance flown on 6-DOF airliners.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    fly = sub.add_parser("fly", help="fly one scenario and write its reports")
+    _fly_arguments(fly)
+    fly.set_defaults(handler=_fly)
+    val = sub.add_parser("validate", help="check scenario files without flying them")
+    _validate_arguments(val)
+    val.set_defaults(handler=_validate)
+    for name, module, text in (
+        ("sweep", "acas_fdm.sweep", "run an experiment grid (tables and plots)"),
+        ("autopilot-margins", "acas_fdm.margins", "gain and phase margins of the autopilot loops"),
+    ):
+        p = sub.add_parser(name, help=text)
+        p.set_defaults(handler=_lazy(module), module=module)
+        _lazy_arguments(module, p)
+    return parser
+
+
+def _lazy_arguments(module: str, p: argparse.ArgumentParser) -> None:
+    import importlib
+
+    try:
+        mod = importlib.import_module(module)
+    except ImportError:
+        return
+    mod.add_arguments(p)
+
+
+def _lazy(module: str):  # type: ignore[no-untyped-def]
+    def handler(args: argparse.Namespace) -> int:
+        import importlib
+
+        mod = importlib.import_module(module)
+        return int(mod.run(args))
+
+    return handler
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    from acas_fdm.errors import InputError
+
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.handler(args))
+    except InputError as exc:
+        print(f"acas-fdm: error: {exc.line()}", file=sys.stderr)
+        return 2
+    except Exception as exc:
+        from acas_fdm.dynamics.base import DynamicsError
+
+        if isinstance(exc, DynamicsError):
+            print(f"acas-fdm: error: {exc}", file=sys.stderr)
+            return 2
+        raise
+
+
+if __name__ == "__main__":
+    sys.exit(main())
