@@ -95,7 +95,9 @@ def parse_type_file(path: Path) -> AircraftType:
     values: dict[str, float] = {}
     for key in env_raw:
         if key not in ENVELOPE_KEYS:
-            raise InputError(path, f"envelope.{key}", f"unknown key; expected {sorted(ENVELOPE_KEYS)}")
+            raise InputError(
+                path, f"envelope.{key}", f"unknown key; expected {sorted(ENVELOPE_KEYS)}"
+            )
     for key, factor in ENVELOPE_KEYS.items():
         if key not in env_raw:
             raise InputError(path, f"envelope.{key}", "missing; expected a number")

@@ -131,7 +131,7 @@ class SeparationMonitor:
         self.min_dist_m = np.where(better, dist, self.min_dist_m)
         self.min_dist_time_s = np.where(better, time_s, self.min_dist_time_s)
 
-        prot = protection(pp, p).any(axis=-1)[iu, ju]
+        prot: B = np.asarray(protection(pp, p).any(axis=-1))[iu, ju]
         flags = {
             "los": (los_h < p.h0_m, los_h, v_los),
             "nmac": (nmac_h < NMAC_H_M, nmac_h, v_nmac),

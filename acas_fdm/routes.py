@@ -89,11 +89,17 @@ class Routes:
         return rest
 
     def plan(self) -> Plan:
+        """Next waypoint; once the route is flown, a point far along the final leg's
+        course (the aircraft flies on along its plan, not along its current track)."""
         tgt = self.target().copy()
+        leg = tgt[:, :2] - self.leg_start
+        norm = np.linalg.norm(leg, axis=-1, keepdims=True)
+        ahead = tgt[:, :2] + leg / np.where(norm > 0, norm, 1.0) * 1.0e6
+        tgt[:, :2] = np.where(self.done[:, None] & (norm > 0), ahead, tgt[:, :2])
         tgt[:, 2] = np.where(self.done, self.hold_alt, tgt[:, 2])
         return Plan(
             target_m=tgt,
-            has_target=~self.done,
+            has_target=~self.done | (norm[:, 0] > 0),
             speed_mps=self.speed,
             planned_vs_mps=self.planned_vs,
         )

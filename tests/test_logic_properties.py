@@ -191,9 +191,9 @@ def test_analytic_gradient_matches_finite_differences(traffic: Traffic) -> None:
     u0 = pot.u_raw[0, 1]
     assume(0.0 < u0 < np.inf)
     dom = pot.dominant[0, 1]
-    h = 1.0  # metre
     fd = np.zeros(3)
     for k in range(3):
+        h = 0.05 if k < 2 else 0.05 / PARAMS.rho  # metres: the vertical axis is scaled
         vals = []
         for sgn in (1.0, -1.0):
             pos = traffic.pos_m.copy()
