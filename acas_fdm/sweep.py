@@ -1,0 +1,529 @@
+"""Sweeps: a grid of scenarios (parameters x seeds x model x resolver x logic configuration)
+run in parallel and resumably, on local worker processes or a Dask distributed cluster.
+
+Outputs in the sweep's folder:
+- ``runs.csv``: a row per run, appended (and flushed) as each run finishes, so a sweep that
+  dies loses nothing; running the same sweep again skips the runs already there. At the end
+  the file is rewritten in grid order.
+- ``cells.csv``: per grid cell, aggregates over seeds (means and 95 % confidence intervals).
+- ``fig11-<config>[-<model>-<resolver>].png``: the paper's Figure 11 per configuration.
+
+The sweep-file format is described in :mod:`acas_fdm.io.sweep_file`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import math
+import os
+import sys
+import time
+from collections.abc import Callable, Iterable, Iterator, Mapping
+from pathlib import Path
+from typing import IO, Any, TextIO
+
+import pandas as pd
+
+from acas_fdm.errors import InputError
+from acas_fdm.io.sweep_file import RunTask, SweepSpec, format_value, load_sweep, parse_sweep
+
+METRIC_COLUMNS = (
+    "conflicts",
+    "conflict_pairs",
+    "los",
+    "los_events",
+    "nmac",
+    "min_sep_nm",
+    "mean_deviation_pct",
+    "max_deviation_pct",
+    "not_reached",
+    "max_alt_dev_ft",
+    "simulated_s",
+    "wall_s",
+)
+STATUS_OK = "ok"
+STATUS_FAILED = "failed"
+RUNS_FILE = "runs.csv"
+CELLS_FILE = "cells.csv"
+
+Row = dict[str, str]
+
+
+def run_columns(spec: SweepSpec) -> list[str]:
+    """The columns of runs.csv for this sweep."""
+    return [
+        "run_key",
+        "config",
+        "model",
+        "resolver",
+        *spec.columns,
+        "seed",
+        "status",
+        "reason",
+        *METRIC_COLUMNS,
+    ]
+
+
+def _num(v: float) -> str:
+    if isinstance(v, int) and not isinstance(v, bool):
+        return str(v)
+    if not math.isfinite(v):
+        return "nan" if math.isnan(v) else ("inf" if v > 0 else "-inf")
+    return repr(round(float(v), 6))
+
+
+def execute_task(task: RunTask) -> Row:
+    """Fly one run and return its runs.csv row. Any exception is recorded, not raised
+    (except an interruption of the worker itself, so that a resumed sweep redoes the run)."""
+    from acas_fdm.io.scenario_file import parse_scenario
+    from acas_fdm.simulation import Interrupted
+    from acas_fdm.simulation import run as simulate
+
+    t0_s = time.perf_counter()
+    row: Row = {
+        "run_key": task.key,
+        "config": task.config,
+        "model": task.model,
+        "resolver": task.resolver,
+        **{col: format_value(v) for col, v in task.params},
+        "seed": str(task.seed),
+        "status": STATUS_OK,
+        "reason": "",
+    }
+    for col in METRIC_COLUMNS:
+        row[col] = ""
+    try:
+        scenario = parse_scenario(task.document, Path(task.source), task.name)
+        result = simulate(scenario)
+        if result.status != "complete":
+            raise RuntimeError(f"run {result.status}")
+    except Interrupted:
+        raise
+    except Exception as exc:  # a failing run is data: recorded, the sweep goes on
+        message = " ".join(str(exc).split()) or "(no message)"
+        row["status"] = STATUS_FAILED
+        row["reason"] = f"{type(exc).__name__}: {message}"
+    else:
+        row.update(
+            conflicts=_num(result.conflicts),
+            conflict_pairs=_num(result.conflict_pairs),
+            los=_num(result.los),
+            los_events=_num(result.los_events),
+            nmac=_num(result.nmac),
+            min_sep_nm=_num(result.min_sep_nm),
+            mean_deviation_pct=_num(result.mean_deviation_pct),
+            max_deviation_pct=_num(result.max_deviation_pct),
+            not_reached=_num(result.not_reached),
+            max_alt_dev_ft=_num(result.max_alt_dev_ft),
+            simulated_s=_num(result.simulated_s),
+        )
+    row["wall_s"] = _num(time.perf_counter() - t0_s)
+    return row
+
+
+# --- runs.csv ---------------------------------------------------------------------------
+
+
+def read_finished(path: Path, columns: list[str], *, retry_failed: bool = False) -> dict[str, Row]:
+    """The complete rows of an existing runs.csv, by run key (a torn last line is dropped).
+
+    The file is rewritten with exactly those rows, so appending to it is safe.
+    """
+    if not path.exists():
+        return {}
+    text = path.read_text(encoding="utf-8")
+    if not text.endswith("\n"):
+        text = text[: text.rfind("\n") + 1]  # the last row was cut while being written
+    reader = csv.reader(io.StringIO(text))
+    header = next(reader, None)
+    rows: dict[str, Row] = {}
+    if header is not None:
+        if header != columns:
+            raise InputError(
+                path,
+                None,
+                "written by a different sweep (its columns differ); "
+                "delete it or choose another --out",
+            )
+        for values in reader:
+            if len(values) != len(columns):
+                continue
+            row = dict(zip(columns, values, strict=True))
+            if row["status"] not in (STATUS_OK, STATUS_FAILED):
+                continue
+            if retry_failed and row["status"] == STATUS_FAILED:
+                continue
+            rows[row["run_key"]] = row
+    write_rows(path, columns, rows.values())
+    return rows
+
+
+def write_rows(path: Path, columns: list[str], rows: Iterable[Row]) -> None:
+    """Write runs.csv atomically (temporary file, then rename)."""
+    tmp = path.with_name(path.name + ".tmp")
+    with tmp.open("w", newline="", encoding="utf-8") as f:
+        w = csv.writer(f, lineterminator="\n")
+        w.writerow(columns)
+        for row in rows:
+            w.writerow([row.get(c, "") for c in columns])
+    os.replace(tmp, path)
+
+
+class _Appender:
+    """Appends rows to runs.csv, flushed at once."""
+
+    def __init__(self, path: Path, columns: list[str]) -> None:
+        self.columns = columns
+        new = not path.exists() or path.stat().st_size == 0
+        self.file: IO[str] = path.open("a", newline="", encoding="utf-8")
+        self.writer = csv.writer(self.file, lineterminator="\n")
+        if new:
+            self.writer.writerow(columns)
+            self.file.flush()
+
+    def append(self, row: Row) -> None:
+        self.writer.writerow([row.get(c, "") for c in self.columns])
+        self.file.flush()
+
+    def close(self) -> None:
+        self.file.close()
+
+
+# --- progress -------------------------------------------------------------------------------
+
+
+def _fmt_duration(t_s: float) -> str:
+    if not math.isfinite(t_s):
+        return "--"
+    t = round(t_s)
+    h, rem = divmod(t, 3600)
+    m, s = divmod(rem, 60)
+    return f"{h}h{m:02d}m{s:02d}s" if h else (f"{m}m{s:02d}s" if m else f"{s}s")
+
+
+class Progress:
+    """A plain-text progress bar with an ETA on stderr (one line per 5 % if not a tty)."""
+
+    def __init__(self, label: str, total: int, stream: TextIO | None, width: int = 30) -> None:
+        self.label = label
+        self.total = total
+        self.stream = stream
+        self.width = width
+        self.done = 0
+        self.failed = 0
+        self.t0_s = time.perf_counter()
+        self.last_s = -math.inf
+        self.last_step = -1
+        self.tty = bool(stream is not None and stream.isatty())
+
+    def line(self) -> str:
+        elapsed_s = time.perf_counter() - self.t0_s
+        frac = self.done / self.total if self.total else 1.0
+        rate = self.done / elapsed_s if elapsed_s > 0 else 0.0
+        eta_s = (self.total - self.done) / rate if rate > 0 else math.inf
+        filled = round(frac * self.width)
+        bar = "#" * filled + "-" * (self.width - filled)
+        failed = f", {self.failed} failed" if self.failed else ""
+        return (
+            f"{self.label} [{bar}] {self.done}/{self.total} {frac:4.0%} "
+            f"{rate:.1f} run/s, elapsed {_fmt_duration(elapsed_s)}, ETA {_fmt_duration(eta_s)}"
+            f"{failed}"
+        )
+
+    def update(self, failed: bool = False) -> None:
+        self.done += 1
+        self.failed += failed
+        if self.stream is None:
+            return
+        now_s = time.perf_counter()
+        if self.tty:
+            if now_s - self.last_s >= 0.2 or self.done == self.total:
+                self.stream.write("\r" + self.line())
+                self.stream.flush()
+                self.last_s = now_s
+        else:
+            step = self.done * 20 // max(self.total, 1)
+            if step != self.last_step or self.done == self.total:
+                self.stream.write(self.line() + "\n")
+                self.stream.flush()
+                self.last_step = step
+
+    def close(self) -> None:
+        if self.stream is not None and self.tty:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+# --- executors ------------------------------------------------------------------------------
+
+
+def _run_local(tasks: list[RunTask], workers: int) -> Iterator[Row]:
+    """Rows in completion order, from worker processes (inline for a single worker)."""
+    if workers <= 1 or len(tasks) <= 1:
+        for task in tasks:
+            yield execute_task(task)
+        return
+    import multiprocessing
+    from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+
+    ctx = multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
+    try:
+        # Keep a bounded window in flight so an interrupted sweep cancels quickly.
+        pending: set[Future[Row]] = set()
+        it = iter(tasks)
+        window = 4 * workers
+        for task in it:
+            pending.add(pool.submit(execute_task, task))
+            if len(pending) >= window:
+                break
+        while pending:
+            done, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in done:
+                yield fut.result()
+                nxt = next(it, None)
+                if nxt is not None:
+                    pending.add(pool.submit(execute_task, nxt))
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _run_dask(tasks: list[RunTask], scheduler: str) -> Iterator[Row]:
+    """Rows in completion order, from a Dask distributed cluster at ``scheduler``."""
+    from dask.distributed import Client, as_completed
+
+    with Client(scheduler) as client:
+        futures = {
+            client.submit(execute_task, task, key=f"acas-sweep-{task.key}", pure=False): task
+            for task in tasks
+        }
+        for fut in as_completed(futures):
+            task = futures[fut]
+            try:
+                yield fut.result()
+            except Exception as exc:  # the worker died (e.g. KilledWorker): recorded
+                row = {
+                    "run_key": task.key,
+                    "config": task.config,
+                    "model": task.model,
+                    "resolver": task.resolver,
+                    **{col: format_value(v) for col, v in task.params},
+                    "seed": str(task.seed),
+                    "status": STATUS_FAILED,
+                    "reason": f"{type(exc).__name__}: {' '.join(str(exc).split())}",
+                }
+                yield row
+
+
+# --- aggregates -----------------------------------------------------------------------------
+
+
+def _ci95(values: pd.Series) -> float:
+    n = int(values.count())
+    if n < 2:
+        return float("nan")
+    from scipy import stats
+
+    return float(stats.t.ppf(0.975, n - 1) * values.std(ddof=1) / math.sqrt(n))
+
+
+def cells(runs: pd.DataFrame, spec: SweepSpec) -> pd.DataFrame:
+    """Aggregates per grid cell over seeds (ok runs only; failed runs are counted)."""
+    keys = ["config", "model", "resolver", *spec.columns]
+    out = []
+    for cell, group in runs.groupby(keys, sort=False):
+        ok = group[group["status"] == STATUS_OK]
+        rec: dict[str, Any] = dict(
+            zip(keys, cell if isinstance(cell, tuple) else (cell,), strict=True)
+        )
+        rec["runs"] = len(group)
+        rec["failed"] = int((group["status"] != STATUS_OK).sum())
+        for col in ("conflicts", "los", "mean_deviation_pct"):
+            vals = pd.to_numeric(ok[col], errors="coerce")
+            rec[f"{col}_mean"] = float(vals.mean()) if len(vals) else float("nan")
+            rec[f"{col}_ci95"] = _ci95(vals)
+        for col, how in (
+            ("los", "max"),
+            ("nmac", "max"),
+            ("max_deviation_pct", "max"),
+            ("not_reached", "sum"),
+            ("min_sep_nm", "min"),
+            ("max_alt_dev_ft", "max"),
+        ):
+            vals = pd.to_numeric(ok[col], errors="coerce")
+            rec[f"{col}_{how}"] = float(getattr(vals, how)()) if len(vals) else float("nan")
+        out.append(rec)
+    return pd.DataFrame(out)
+
+
+def _plots(cell_df: pd.DataFrame, spec: SweepSpec, out_dir: Path) -> list[Path]:
+    from acas_fdm.io.plots_sweep import figure11
+
+    cols = spec.columns
+    if not cols or cell_df.empty:
+        return []
+    paths = {p.path: p.column for p in spec.params}
+    x = paths.get("logic.range_nm", cols[0])
+    curve = paths.get("generator.n")
+    if curve is None or curve == x:
+        curve = next((c for c in cols if c != x), None)
+    others = [c for c in cols if c not in (x, curve)]
+    group_keys = ["config", "model", "resolver", *others]
+    multi_mr = len(spec.models) > 1 or len(spec.resolvers) > 1
+    written = []
+    for key, group in cell_df.groupby(group_keys, sort=False):
+        key = key if isinstance(key, tuple) else (key,)
+        config, model, resolver, *rest = key
+        name = f"fig11-{config}"
+        if multi_mr:
+            name += f"-{model}-{resolver}"
+        for col, v in zip(others, rest, strict=True):
+            name += f"-{col}={v}"
+        title = f"{spec.name}: {config} ({model}, {resolver})" + "".join(
+            f", {c} = {v}" for c, v in zip(others, rest, strict=True)
+        )
+        path = out_dir / f"{name}.png"
+        figure11(group, x=x, curve=curve, path=path, title=title)
+        written.append(path)
+    return written
+
+
+# --- the sweep ------------------------------------------------------------------------------
+
+
+def run_sweep(
+    path_or_spec: str | Path | SweepSpec | Mapping[str, Any],
+    *,
+    out_dir: str | Path | None = None,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    progress: bool = True,
+    plot: bool | None = None,
+    retry_failed: bool = False,
+    on_row: Callable[[Row], None] | None = None,
+) -> pd.DataFrame:
+    """Run (or resume) a sweep; return its runs as a DataFrame (grid order).
+
+    ``path_or_spec``: a sweep file, a validated :class:`SweepSpec` or a parsed sweep document
+    (its ``base`` relative to the current directory). ``workers`` defaults to the CPU count;
+    with ``scheduler`` (a Dask scheduler address) the runs go to that cluster instead.
+    """
+    if isinstance(path_or_spec, SweepSpec):
+        spec = path_or_spec
+    elif isinstance(path_or_spec, Mapping):
+        spec = parse_sweep(path_or_spec, Path("<sweep>"), Path.cwd())
+    else:
+        spec = load_sweep(path_or_spec)
+    out = Path(out_dir) if out_dir is not None else spec.out_dir
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(out, None, f"cannot create the output folder: {exc}") from None
+    columns = run_columns(spec)
+    runs_path = out / RUNS_FILE
+    tasks = spec.tasks()
+    finished = read_finished(runs_path, columns, retry_failed=retry_failed)
+    todo = [t for t in tasks if t.key not in finished]
+    n_workers = workers if workers is not None else (os.cpu_count() or 1)
+    if n_workers < 1:
+        raise InputError(None, "--workers", f"expected an integer >= 1, got {n_workers}")
+
+    bar = Progress(
+        f"{spec.name}: {len(tasks) - len(todo)} done before," if finished else spec.name,
+        len(todo),
+        sys.stderr if progress else None,
+    )
+    appender = _Appender(runs_path, columns)
+    try:
+        rows = _run_dask(todo, scheduler) if scheduler else _run_local(todo, n_workers)
+        for row in rows:
+            appender.append(row)
+            finished[row["run_key"]] = row
+            bar.update(failed=row["status"] != STATUS_OK)
+            if on_row is not None:
+                on_row(row)
+    finally:
+        appender.close()
+        bar.close()
+
+    # Final rewrite in grid order (rows of an older grid with the same columns kept last).
+    order = {t.key: t.index for t in tasks}
+    ordered = sorted(finished.values(), key=lambda r: order.get(r["run_key"], len(order)))
+    write_rows(runs_path, columns, ordered)
+    runs = pd.DataFrame([r for r in ordered if r["run_key"] in order], columns=columns)
+    for col in ("seed", *METRIC_COLUMNS):
+        runs[col] = pd.to_numeric(runs[col], errors="coerce")
+    cell_df = cells(runs, spec)
+    cell_df.to_csv(out / CELLS_FILE, index=False, float_format="%.6g")
+    if plot if plot is not None else spec.plot:
+        _plots(cell_df, spec, out)
+    return runs
+
+
+# --- command line -----------------------------------------------------------------------
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The arguments of ``acas-fdm sweep``."""
+    parser.add_argument("file", metavar="FILE", type=Path, help="sweep file (TOML with [sweep])")
+    parser.add_argument("--out", type=Path, default=None, help="output folder (overrides out)")
+    parser.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help=f"local worker processes (default: the CPU count, {os.cpu_count()})",
+    )
+    parser.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        default=None,
+        help="run on the Dask distributed cluster at ADDRESS (e.g. tcp://host:8786)",
+    )
+    parser.add_argument(
+        "--plot",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="write the Figure 11 plots (default: the file's plot key, true)",
+    )
+    parser.add_argument(
+        "--retry-failed", action="store_true", help="run again the runs recorded as failed"
+    )
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def run(args: argparse.Namespace) -> int:
+    """``acas-fdm sweep``: 0 when every run of the grid is recorded (failed runs included),
+    130 when interrupted (run the same command again to resume)."""
+    if args.workers is not None and args.workers < 1:
+        raise InputError(None, "--workers", f"expected an integer >= 1, got {args.workers}")
+    spec = load_sweep(args.file)
+    out = args.out if args.out is not None else spec.out_dir
+    t0_s = time.perf_counter()
+    try:
+        runs = run_sweep(
+            spec,
+            out_dir=out,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            progress=not args.quiet,
+            plot=args.plot,
+            retry_failed=args.retry_failed,
+        )
+    except KeyboardInterrupt:
+        print(
+            f"interrupted; finished runs are in {out / RUNS_FILE}; run again to resume",
+            file=sys.stderr,
+        )
+        return 130
+    failed = int((runs["status"] != STATUS_OK).sum())
+    print(
+        f"{spec.name}: {len(runs)} runs ({failed} failed) in {time.perf_counter() - t0_s:.1f} s; "
+        f"{out / RUNS_FILE}, {out / CELLS_FILE}"
+    )
+    if failed:
+        reasons = runs.loc[runs["status"] != STATUS_OK, "reason"].value_counts()
+        for reason, count in reasons.head(5).items():
+            print(f"  {count} x {reason}")
+    return 0
