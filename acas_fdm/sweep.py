@@ -22,12 +22,13 @@ import sys
 import time
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from pathlib import Path
-from typing import IO, Any, TextIO
-
-import pandas as pd
+from typing import IO, TYPE_CHECKING, Any, TextIO
 
 from acas_fdm.errors import InputError
 from acas_fdm.io.sweep_file import RunTask, SweepSpec, format_value, load_sweep, parse_sweep
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 METRIC_COLUMNS = (
     "conflicts",
@@ -49,6 +50,22 @@ RUNS_FILE = "runs.csv"
 CELLS_FILE = "cells.csv"
 
 Row = dict[str, str]
+_IN_POOL_WORKER = False  # set in local worker processes by _worker_init
+
+
+def _worker_init() -> None:
+    """Local worker processes die with the sweep (Linux: parent-death signal) and on SIGTERM."""
+    global _IN_POOL_WORKER
+    _IN_POOL_WORKER = True
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+            import signal
+
+            libc = ctypes.CDLL("libc.so.6", use_errno=True)
+            libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
 
 
 def run_columns(spec: SweepSpec) -> list[str]:
@@ -100,6 +117,8 @@ def execute_task(task: RunTask) -> Row:
         if result.status != "complete":
             raise RuntimeError(f"run {result.status}")
     except Interrupted:
+        if _IN_POOL_WORKER:  # a signalled worker stops; the run is redone on resume
+            os._exit(143)
         raise
     except Exception as exc:  # a failing run is data: recorded, the sweep goes on
         message = " ".join(str(exc).split()) or "(no message)"
@@ -269,7 +288,7 @@ def _run_local(tasks: list[RunTask], workers: int) -> Iterator[Row]:
     from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 
     ctx = multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init)
     try:
         # Keep a bounded window in flight so an interrupted sweep cancels quickly.
         pending: set[Future[Row]] = set()
@@ -331,6 +350,8 @@ def _ci95(values: pd.Series) -> float:
 
 def cells(runs: pd.DataFrame, spec: SweepSpec) -> pd.DataFrame:
     """Aggregates per grid cell over seeds (ok runs only; failed runs are counted)."""
+    import pandas as pd
+
     keys = ["config", "model", "resolver", *spec.columns]
     out = []
     for cell, group in runs.groupby(keys, sort=False):
@@ -410,6 +431,8 @@ def run_sweep(
     (its ``base`` relative to the current directory). ``workers`` defaults to the CPU count;
     with ``scheduler`` (a Dask scheduler address) the runs go to that cluster instead.
     """
+    import pandas as pd
+
     if isinstance(path_or_spec, SweepSpec):
         spec = path_or_spec
     elif isinstance(path_or_spec, Mapping):

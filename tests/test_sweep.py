@@ -251,7 +251,28 @@ def test_resume_after_truncation(tmp_path: Path) -> None:
     assert done == []
 
 
-def test_killed_subprocess_resumes(tmp_path: Path) -> None:
+def _children(pid: int) -> list[int]:
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            out.append(int(stat.parent.name))
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+@pytest.mark.parametrize("how", ["sigkill-group", "sigterm-parent"])
+def test_killed_subprocess_resumes(tmp_path: Path, how: str) -> None:
     path = _write(tmp_path, SMALL.replace("seeds = 2", "seeds = 4"))
     out = tmp_path / "out"
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
@@ -262,14 +283,23 @@ def test_killed_subprocess_resumes(tmp_path: Path) -> None:
     proc = subprocess.Popen([sys.executable, "-c", code], env=env, start_new_session=True)
     runs_csv = out / "runs.csv"
     deadline = time.monotonic() + 30.0
+    children: list[int] = []
     try:
         while time.monotonic() < deadline:
             if runs_csv.exists() and len(runs_csv.read_text().splitlines()) >= 4:
                 break
             time.sleep(0.02)
-        os.killpg(proc.pid, signal.SIGKILL)  # the sweep and its workers die at once
+        children = _children(proc.pid)
+        if how == "sigkill-group":
+            os.killpg(proc.pid, signal.SIGKILL)  # the sweep and its workers die at once
+        else:
+            proc.send_signal(signal.SIGTERM)  # the sweep only: its workers must follow
     finally:
         proc.wait(timeout=10)
+    deadline = time.monotonic() + 5.0
+    while any(_alive(c) for c in children) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert children and not any(_alive(c) for c in children)
     partial = len(_rows(runs_csv))
     assert 3 <= partial < 16
     sweep.run_sweep(path, out_dir=out, workers=2, progress=False, plot=False)
