@@ -102,6 +102,7 @@ class Routes:
             has_target=~self.done | (norm[:, 0] > 0),
             speed_mps=self.speed,
             planned_vs_mps=self.planned_vs,
+            leg_start_m=self.leg_start.copy(),
         )
 
     def advance_plan_altitude(self, cycle_s: float) -> None:

@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from acas_fdm.logic.params import LogicParams
+from acas_fdm.logic.params import Attraction, LogicParams
 
 F64 = NDArray[np.float64]
 B = NDArray[np.bool_]
@@ -34,6 +34,7 @@ def attractive_force(
     speed_mps: F64,
     planned_vs_mps: F64,
     params: LogicParams,
+    leg_start_m: F64 | None = None,
 ) -> F64:
     """(N, 3) attractive acceleration. ``target_m`` (N, 3) is the next waypoint (its
     altitude is the target altitude even when ``has_target`` is False)."""
@@ -43,6 +44,8 @@ def attractive_force(
     vh_norm = np.linalg.norm(vh, axis=-1, keepdims=True)
     track = np.where(vh_norm > 1e-6, vh / np.where(vh_norm > 1e-6, vh_norm, 1.0), 0.0)
     towards = np.where(dist > 1e-6, to_wp / np.where(dist > 1e-6, dist, 1.0), track)
+    if params.attraction is Attraction.LEG and leg_start_m is not None:
+        towards = _leg_direction(pos_m[:, :2], leg_start_m, target_m[:, :2], towards, params)
     direction = np.where(has_target[:, None], towards, track)
     v_des = direction * speed_mps[:, None]
     a_h = (v_des - vh) / params.att_time_constant_s
@@ -52,3 +55,23 @@ def attractive_force(
     norm = np.linalg.norm(a, axis=-1, keepdims=True)
     cap = params.att_accel_max_mps2
     return np.where(norm > cap, a * (cap / np.where(norm > 0.0, norm, 1.0)), a)
+
+
+def _leg_direction(
+    pos_m: F64, leg_start_m: F64, target_m: F64, fallback: F64, params: LogicParams
+) -> F64:
+    """Course along the leg, turned back towards it by an intercept angle growing with
+    the cross-track error (capped); straight at the waypoint where the leg is empty."""
+    leg = target_m - leg_start_m
+    length = np.linalg.norm(leg, axis=-1, keepdims=True)
+    u = leg / np.where(length > 0.0, length, 1.0)
+    rel = pos_m - leg_start_m
+    right = np.stack([u[:, 1], -u[:, 0]], axis=-1)
+    xtrack = np.einsum("ij,ij->i", rel, right)  # > 0: right of the leg
+    angle = params.att_intercept_max_rad * np.clip(xtrack / params.att_intercept_scale_m, -1.0, 1.0)
+    # Turn left (towards the leg) by `angle` when right of it.
+    c, s = np.cos(angle), np.sin(angle)
+    d = np.stack([u[:, 0] * c - u[:, 1] * s, u[:, 0] * s + u[:, 1] * c], axis=-1)
+    # Close to the waypoint the leg direction and the point direction agree; past the
+    # leg's end keep the point attractor.
+    return np.where(length > 0.0, d, fallback)

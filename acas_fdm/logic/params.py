@@ -43,6 +43,17 @@ class Saturation(Enum):
 
     PAIR = "pair"  # each pair's |F| <= limit (keeps pair forces equal and opposite)
     SUM = "sum"  # the summed sliding force is scaled down to the limit
+    # Sum the unsaturated potentials (the paper's 1/(p - p0) barrier, clipped at
+    # ``raw_cap_factor`` times the limit), then scale the sum down to the limit: the
+    # most urgent pair dominates instead of every saturated neighbour weighing the same.
+    URGENCY = "urgency"
+
+
+class Attraction(Enum):
+    """What the attractive force pulls towards."""
+
+    WAYPOINT = "waypoint"  # straight at the next waypoint (a point attractor)
+    LEG = "leg"  # along the planned leg, cutting back to it at a capped intercept angle
 
 
 class Resolver(Enum):
@@ -70,6 +81,11 @@ class LogicParams:
     eta_d_mps2: float = 1.0
     passive_factor: float = 2.0  # eta(passive) = passive_factor * eta(cooperative)
     saturation: Saturation = Saturation.PAIR
+    # Tilt of the horizontal sliding force away from the intruder (0: the paper's pure
+    # sliding force). A repulsive share keeps a many-aircraft roundabout from tightening
+    # into a ring (the ring trap); the pair stays symmetrical (both terms are odd).
+    repulsive_blend_rad: float = 0.0
+    raw_cap_factor: float = 100.0  # Saturation.URGENCY only
     # Sliding direction strategy.
     sign_by: SignBy = SignBy.VELOCITY
     tie_break: TieBreak = TieBreak.LOS_RIGHT
@@ -82,6 +98,11 @@ class LogicParams:
     # vertically towards it (no saw-tooth between level-off and the planned climb).
     hold_level_when_threatened: bool = True
     # Attractive force (the paper's "autopilot"), never given by the paper.
+    # A point attractor at a polygon's centre turns the roundabout into an orbit (the
+    # ring trap); LEG follows the planned line and passes the centre abeam.
+    attraction: Attraction = Attraction.WAYPOINT
+    att_intercept_max_rad: float = 0.7853981633974483  # 45 deg, LEG only
+    att_intercept_scale_m: float = 5.0 * 1852.0  # cross-track error for the full angle
     att_time_constant_s: float = 20.0  # horizontal velocity error -> acceleration
     att_alt_gain_per_s: float = 0.05  # altitude error -> vertical speed demand
     att_vs_time_constant_s: float = 10.0  # vertical speed error -> acceleration

@@ -39,6 +39,7 @@ class Plan:
     has_target: B  # (N,) False once the route is flown (hold track and altitude)
     speed_mps: F64  # (N,) planned speed
     planned_vs_mps: F64  # (N,) planned climb/descent rate magnitude
+    leg_start_m: F64 | None = None  # (N, 2) start of the current leg (east, north)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -79,6 +80,15 @@ def avoidance(traffic: Traffic, params: LogicParams, u_max_mps2: F64) -> Avoidan
             pot.normal, pp.r, vel, traffic.acc_mps2, traffic.cooperative, traffic.address, params
         )
         unit, mode = dirs.unit, dirs.mode
+        if params.repulsive_blend_rad != 0.0:
+            # Flee along the horizontal part of -grad U, in the horizontal modes only.
+            flee = -pot.normal.copy()
+            flee[..., 2] = 0.0
+            norm = np.linalg.norm(flee, axis=-1, keepdims=True)
+            flee = np.where(norm > 1e-9, flee / np.where(norm > 1e-9, norm, 1.0), 0.0)
+            c, s = np.cos(params.repulsive_blend_rad), np.sin(params.repulsive_blend_rad)
+            horizontal = (mode != MODE_LEVEL_OFF)[..., None]
+            unit = np.where(horizontal, c * unit + s * flee, unit)
     magnitude = pot.u
     if params.resolver is Resolver.SFF and params.level_off is LevelOff.VERTICAL:
         # Cap per cycle: a level-off force never exceeds what cancels the vertical
@@ -89,10 +99,13 @@ def avoidance(traffic: Traffic, params: LogicParams, u_max_mps2: F64) -> Avoidan
         fastest = np.maximum(np.abs(vz)[:, None], np.abs(vz)[None, :])
         cap = np.maximum(rel, fastest) / params.att_vs_time_constant_s
         magnitude = np.where(mode == MODE_LEVEL_OFF, np.minimum(pot.u, cap), pot.u)
+    if params.saturation is Saturation.URGENCY:
+        raw = np.minimum(pot.u_raw, params.raw_cap_factor * u_max_mps2[:, None])
+        magnitude = np.where(mode == MODE_LEVEL_OFF, magnitude, raw)
     pair_force = np.where(avoiding[..., None], unit * magnitude[..., None], 0.0)
     mode = np.where(avoiding, mode, MODE_NONE)
     force = pair_force.sum(axis=1)
-    if params.saturation is Saturation.SUM:
+    if params.saturation in (Saturation.SUM, Saturation.URGENCY):
         norm = np.linalg.norm(force, axis=-1, keepdims=True)
         cap = u_max_mps2[:, None]
         force = np.where(norm > cap, force * cap / np.where(norm > 0.0, norm, 1.0), force)
@@ -113,6 +126,7 @@ def commands(
         plan.speed_mps,
         plan.planned_vs_mps,
         params,
+        plan.leg_start_m,
     )
     avo = avoidance(traffic, params, u_max_mps2)
     if params.hold_level_when_threatened:
