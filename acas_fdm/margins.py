@@ -117,7 +117,7 @@ def controller_response(gains: dict[str, float], s: complex, rate_hz: float) -> 
     """K(s), 4 x 5, with u = K y (u: throttle, aileron, elevator, rudder; y as above)."""
     g = gains
     k = np.zeros((4, 5), dtype=complex)
-    k[1, 0] = -(g["roll_kp_norm_per_rad"] + g["roll_ki_norm_per_rad_s"] / s)
+    k[1, 0] = -g["roll_kp_norm_per_rad"]
     k[1, 1] = -g["roll_kd_norm_per_rad_per_s"]
     k[2, 2] = g["vs_kp_norm_per_fps"] + g["vs_ki_norm_per_ft"] / s
     k[2, 3] = g["pitch_kd_norm_per_rad_per_s"]
@@ -194,19 +194,18 @@ def closed_loop_stable(plant: LinearPlant, gains: dict[str, float]) -> bool:
     The states no loop feeds back (latitude, longitude, heading, altitude) stay at zero."""
     g = gains
     c, d = _measurement_matrices(plant)
-    # Controller states: integrators of phi, hdot, vt. u = Kp y + Ki z, z' = y (selected).
+    # Controller states: integrators of hdot, vt. u = Kp y + Ki z, z' = y (selected).
     kp = np.zeros((4, 5))
     kp[1, 0] = -g["roll_kp_norm_per_rad"]
     kp[1, 1] = -g["roll_kd_norm_per_rad_per_s"]
     kp[2, 2] = g["vs_kp_norm_per_fps"]
     kp[2, 3] = g["pitch_kd_norm_per_rad_per_s"]
     kp[0, 4] = -g["speed_kp_norm_per_kt"]
-    ki = np.zeros((4, 3))
-    ki[1, 0] = -g["roll_ki_norm_per_rad_s"]
-    ki[2, 1] = g["vs_ki_norm_per_ft"]
-    ki[0, 2] = -g["speed_ki_norm_per_kt_s"]
-    sel = np.zeros((3, 5))
-    sel[0, 0] = sel[1, 2] = sel[2, 4] = 1.0
+    ki = np.zeros((4, 2))
+    ki[2, 0] = g["vs_ki_norm_per_ft"]
+    ki[0, 1] = -g["speed_ki_norm_per_kt_s"]
+    sel = np.zeros((2, 5))
+    sel[0, 2] = sel[1, 4] = 1.0
     # y = C x + D u, u = Kp y + Ki z  =>  u = (I - Kp D)^-1 (Kp C x + Ki z)
     inv = np.linalg.inv(np.eye(4) - kp @ d)
     u_x = inv @ kp @ c

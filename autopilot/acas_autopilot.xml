@@ -8,27 +8,31 @@
 
   Setpoints, written by Python once per cycle (project namespace acas/):
     acas/bank-cmd-rad     commanded bank angle, right wing down positive
-    acas/vs-cmd-fps       commanded vertical speed (rate of geodetic altitude)
+    acas/vs-cmd-fps       commanded vertical speed (rate of altitude)
     acas/tas-cmd-kts      commanded true airspeed
-  Engagement and start values, written by Python after trim:
-    acas/ap-engage        0: loops pass the model's own commands through, integrators reset
-                          1: loops drive fcs/aileron-cmd-norm, fcs/elevator-cmd-norm and
-                             every fcs/throttle-cmd-norm[i]
+  Engagement and start values, written by Python:
+    acas/ap-engage        0 (during trim): every integrator below is held at zero and the
+                          throttles keep the trim's value; 1: the loops fly the aircraft
     acas/vs-trim-fps      vertical speed at engagement (start of the vertical-speed reference)
-    acas/tas-trim-kts     true airspeed at engagement (start of the speed reference)
     acas/throttle-trim-norm  trimmed throttle (the autothrottle adds to it)
 
-  Each reference goes through a rate-limited first-order prefilter, an integrator fed by
-  clip(k * (command - reference), -rate, +rate): the bank reference moves at most at the
-  type's roll rate, the vertical-speed reference at most at its vertical-acceleration limit,
-  the speed reference at most at its longitudinal-acceleration limit.
+  Bank reference: the command through a rate limiter at the type's roll rate.
+  Vertical-speed reference: a rate-limited first-order prefilter, an integrator fed by
+  clip(k (command - reference), +-a), a = a fraction of the type's vertical-acceleration
+  limit, so the climb or descent starts and stops within it.
 
   Loops (signs: positive aileron rolls right, positive elevator pitches nose down):
-    aileron  = ff_phi phi_ref + kp_phi (phi_ref - phi) + ki_phi int(phi_ref - phi) - kd_p p
-    elevator = -ff_n dn - (kp_vs (vs_ref - hdot) + ki_vs int(vs_ref - hdot)) + kd_q q
+    aileron  = ff_phi phi_ref + kp_phi (phi_ref - phi) - kd_p p   -> fcs/roll-trim-cmd-norm
+    elevator = -ff_n dn - kp_vs e - ki_vs int(e) + kd_q q,  e = vs_ref - hdot
                dn = 1 / cos(phi) - 1 + (d vs_ref / dt) / g   (load-factor feed-forward)
-    throttle = throttle_trim + kp_v (v_ref - v) + ki_v int(v_ref - v)
-  The models' own yaw dampers coordinate the turns (sideslip stays below 1 deg).
+                                                               -> fcs/elevator-cmd-norm
+    throttle = throttle_trim + kp_v e_v + ki_v int(e_v),  e_v = clip(v_cmd - v, +-dv)
+                                                               -> fcs/throttle-cmd-norm[i]
+  The trim moves fcs/aileron-cmd-norm, fcs/pitch-trim-cmd-norm and the throttles, so the
+  roll and pitch outputs (summed with those by every model's FCS) need no switch: the trim
+  simply trims the aircraft with its autopilot. The models' own yaw dampers coordinate the
+  turns (sideslip stays below 1.5 deg).
+  The component count is kept small on purpose: each costs about 50 ns per model step.
 -->
 <system name="acas-autopilot">
 
@@ -37,57 +41,33 @@
   <property value="0">acas/vs-cmd-fps</property>
   <property value="0">acas/tas-cmd-kts</property>
   <property value="0">acas/vs-trim-fps</property>
-  <property value="0">acas/tas-trim-kts</property>
   <property value="0">acas/throttle-trim-norm</property>
-  <!-- the prefilter outputs, read one frame later by their own error summers -->
-  <property value="0">acas/ap/bank-ref-rad</property>
+  <!-- prefilter output, read one frame later by its own error summer -->
   <property value="0">acas/ap/vs-ref-fps</property>
-  <property value="0">acas/ap/tas-ref-kts</property>
 
-  <channel name="acas-engage">
-    <!-- -1 while disengaged: every integrator below is held at zero. -->
+  <channel name="acas-references">
+    <!-- -1 while disengaged: every integrator is held at zero -->
     <summer name="acas/ap/integrator-trigger">
       <input>acas/ap-engage</input>
       <bias>-1.0</bias>
     </summer>
-  </channel>
-
-  <channel name="acas-references">
-    <!-- bank reference [rad] -->
-    <summer name="acas/ap/bank-ref-err-rad">
+    <actuator name="acas/ap/bank-ref-rad">
       <input>acas/bank-cmd-rad</input>
-      <input>-acas/ap/bank-ref-rad</input>
-      <clipto><min>-${bank_limit_x2_rad}</min><max>${bank_limit_x2_rad}</max></clipto>
-    </summer>
-    <pure_gain name="acas/ap/bank-ref-rate-rad_sec">
-      <input>acas/ap/bank-ref-err-rad</input>
-      <gain>${prefilter_gain_per_s}</gain>
-      <clipto><min>-${roll_rate_rad_s}</min><max>${roll_rate_rad_s}</max></clipto>
-    </pure_gain>
-    <pid name="acas/ap/bank-ref-int-rad">
-      <input>acas/ap/bank-ref-rate-rad_sec</input>
-      <kp>0.0</kp>
-      <ki>1.0</ki>
-      <kd>0.0</kd>
-      <trigger>acas/ap/integrator-trigger</trigger>
-    </pid>
-    <pure_gain name="acas/ap/bank-ref-clip-rad">
-      <input>acas/ap/bank-ref-int-rad</input>
-      <gain>1.0</gain>
+      <rate_limit>${roll_rate_rad_s}</rate_limit>
       <clipto><min>-${bank_limit_rad}</min><max>${bank_limit_rad}</max></clipto>
-      <output>acas/ap/bank-ref-rad</output>
-    </pure_gain>
-
-    <!-- vertical-speed reference [ft/s] -->
-    <summer name="acas/ap/vs-ref-err-fps">
-      <input>acas/vs-cmd-fps</input>
-      <input>-acas/ap/vs-ref-fps</input>
-    </summer>
-    <pure_gain name="acas/ap/vs-ref-rate-fps2">
-      <input>acas/ap/vs-ref-err-fps</input>
-      <gain>${prefilter_gain_per_s}</gain>
+    </actuator>
+    <fcs_function name="acas/ap/vs-ref-rate-fps2">
+      <function>
+        <product>
+          <value>${prefilter_gain_per_s}</value>
+          <difference>
+            <property>acas/vs-cmd-fps</property>
+            <property>acas/ap/vs-ref-fps</property>
+          </difference>
+        </product>
+      </function>
       <clipto><min>-${vert_accel_max_fps2}</min><max>${vert_accel_max_fps2}</max></clipto>
-    </pure_gain>
+    </fcs_function>
     <pid name="acas/ap/vs-ref-int-fps">
       <input>acas/ap/vs-ref-rate-fps2</input>
       <kp>0.0</kp>
@@ -101,71 +81,29 @@
       <clipto><min>${vs_min_fps}</min><max>${vs_max_fps}</max></clipto>
       <output>acas/ap/vs-ref-fps</output>
     </summer>
-
-    <!-- true-airspeed reference [kt] -->
-    <summer name="acas/ap/tas-ref-err-kts">
-      <input>acas/tas-cmd-kts</input>
-      <input>-acas/ap/tas-ref-kts</input>
-    </summer>
-    <pure_gain name="acas/ap/tas-ref-rate-kts_sec">
-      <input>acas/ap/tas-ref-err-kts</input>
-      <gain>${prefilter_gain_per_s}</gain>
-      <clipto><min>-${long_accel_max_kts_sec}</min><max>${long_accel_max_kts_sec}</max></clipto>
-    </pure_gain>
-    <pid name="acas/ap/tas-ref-int-kts">
-      <input>acas/ap/tas-ref-rate-kts_sec</input>
-      <kp>0.0</kp>
-      <ki>1.0</ki>
-      <kd>0.0</kd>
-      <trigger>acas/ap/integrator-trigger</trigger>
-    </pid>
-    <summer name="acas/ap/tas-ref-sum-kts">
-      <input>acas/tas-trim-kts</input>
-      <input>acas/ap/tas-ref-int-kts</input>
-      <output>acas/ap/tas-ref-kts</output>
-    </summer>
   </channel>
 
   <channel name="acas-roll">
-    <summer name="acas/ap/bank-err-rad">
-      <input>acas/ap/bank-ref-rad</input>
-      <input>-attitude/phi-rad</input>
-    </summer>
-    <pure_gain name="acas/ap/roll-p-norm">
-      <input>acas/ap/bank-err-rad</input>
-      <gain>${roll_kp_norm_per_rad}</gain>
-    </pure_gain>
-    <pid name="acas/ap/roll-i-norm">
-      <input>acas/ap/bank-err-rad</input>
-      <kp>0.0</kp>
-      <ki>${roll_ki_norm_per_rad_s}</ki>
-      <kd>0.0</kd>
-      <trigger>acas/ap/integrator-trigger</trigger>
-      <clipto><min>-0.5</min><max>0.5</max></clipto>
-    </pid>
-    <pure_gain name="acas/ap/roll-d-norm">
-      <input>velocities/p-rad_sec</input>
-      <gain>${roll_kd_norm_per_rad_per_s}</gain>
-    </pure_gain>
-    <!-- the aileron a steady turn needs, proportional to the bank reference -->
-    <pure_gain name="acas/ap/roll-ff-norm">
-      <input>acas/ap/bank-ref-rad</input>
-      <gain>${roll_ff_norm_per_rad}</gain>
-    </pure_gain>
-    <summer name="acas/ap/aileron-cmd-norm">
-      <input>acas/ap/roll-ff-norm</input>
-      <input>acas/ap/roll-p-norm</input>
-      <input>acas/ap/roll-i-norm</input>
-      <input>-acas/ap/roll-d-norm</input>
+    <fcs_function name="acas/ap/aileron-cmd-norm">
+      <function>
+        <sum>
+          <product>
+            <value>${roll_ff_plus_kp_norm_per_rad}</value>
+            <property>acas/ap/bank-ref-rad</property>
+          </product>
+          <product>
+            <value>-${roll_kp_norm_per_rad}</value>
+            <property>attitude/phi-rad</property>
+          </product>
+          <product>
+            <value>-${roll_kd_norm_per_rad_per_s}</value>
+            <property>velocities/p-rad_sec</property>
+          </product>
+        </sum>
+      </function>
       <clipto><min>-1.0</min><max>1.0</max></clipto>
-    </summer>
-    <switch name="acas/ap/aileron-out-norm">
-      <default value="fcs/aileron-cmd-norm"/>
-      <test value="acas/ap/aileron-cmd-norm">
-        acas/ap-engage GT 0.5
-      </test>
-      <output>fcs/aileron-cmd-norm</output>
-    </switch>
+      <output>fcs/roll-trim-cmd-norm</output>
+    </fcs_function>
   </channel>
 
   <channel name="acas-pitch">
@@ -173,85 +111,61 @@
       <input>acas/ap/vs-ref-fps</input>
       <input>-velocities/h-dot-fps</input>
     </summer>
-    <pure_gain name="acas/ap/pitch-p-norm">
+    <pid name="acas/ap/pitch-pi-norm">
       <input>acas/ap/vs-err-fps</input>
-      <gain>${vs_kp_norm_per_fps}</gain>
-    </pure_gain>
-    <pid name="acas/ap/pitch-i-norm">
-      <input>acas/ap/vs-err-fps</input>
-      <kp>0.0</kp>
+      <kp>${vs_kp_norm_per_fps}</kp>
       <ki>${vs_ki_norm_per_ft}</ki>
       <kd>0.0</kd>
       <trigger>acas/ap/integrator-trigger</trigger>
-      <clipto><min>-0.8</min><max>0.8</max></clipto>
     </pid>
-    <pure_gain name="acas/ap/pitch-d-norm">
-      <input>velocities/q-rad_sec</input>
-      <gain>${pitch_kd_norm_per_rad_per_s}</gain>
-    </pure_gain>
-    <!-- load-factor increment the references ask for: turn (1/cos(phi) - 1) plus the
-         vertical acceleration of the vertical-speed reference; elevator feed-forward -->
-    <pure_gain name="acas/ap/phi-clip-rad">
-      <input>attitude/phi-rad</input>
-      <gain>1.0</gain>
-      <clipto><min>-1.0</min><max>1.0</max></clipto>
-    </pure_gain>
-    <fcs_function name="acas/ap/dn-ff-g">
+    <fcs_function name="acas/ap/elevator-cmd-norm">
       <function>
         <sum>
-          <quotient>
-            <value>1.0</value>
-            <cos><property>acas/ap/phi-clip-rad</property></cos>
-          </quotient>
-          <value>-1.0</value>
-          <quotient>
-            <property>acas/ap/vs-ref-rate-fps2</property>
-            <value>32.174</value>
-          </quotient>
+          <product>
+            <value>-${pitch_ff_norm_per_g}</value>
+            <sum>
+              <quotient>
+                <value>1.0</value>
+                <cos><property>attitude/phi-rad</property></cos>
+              </quotient>
+              <value>-1.0</value>
+              <quotient>
+                <property>acas/ap/vs-ref-rate-fps2</property>
+                <value>32.174</value>
+              </quotient>
+            </sum>
+          </product>
+          <product>
+            <value>-1.0</value>
+            <property>acas/ap/pitch-pi-norm</property>
+          </product>
+          <product>
+            <value>${pitch_kd_norm_per_rad_per_s}</value>
+            <property>velocities/q-rad_sec</property>
+          </product>
         </sum>
       </function>
-    </fcs_function>
-    <pure_gain name="acas/ap/pitch-ff-norm">
-      <input>acas/ap/dn-ff-g</input>
-      <gain>${pitch_ff_norm_per_g}</gain>
-    </pure_gain>
-    <summer name="acas/ap/elevator-cmd-norm">
-      <input>-acas/ap/pitch-ff-norm</input>
-      <input>-acas/ap/pitch-p-norm</input>
-      <input>-acas/ap/pitch-i-norm</input>
-      <input>acas/ap/pitch-d-norm</input>
       <clipto><min>-1.0</min><max>1.0</max></clipto>
-    </summer>
-    <switch name="acas/ap/elevator-out-norm">
-      <default value="fcs/elevator-cmd-norm"/>
-      <test value="acas/ap/elevator-cmd-norm">
-        acas/ap-engage GT 0.5
-      </test>
       <output>fcs/elevator-cmd-norm</output>
-    </switch>
+    </fcs_function>
   </channel>
 
   <channel name="acas-autothrottle">
     <summer name="acas/ap/tas-err-kts">
-      <input>acas/ap/tas-ref-kts</input>
+      <input>acas/tas-cmd-kts</input>
       <input>-velocities/vtrue-kts</input>
+      <clipto><min>-${tas_err_max_kts}</min><max>${tas_err_max_kts}</max></clipto>
     </summer>
-    <pure_gain name="acas/ap/at-p-norm">
+    <pid name="acas/ap/at-pi-norm">
       <input>acas/ap/tas-err-kts</input>
-      <gain>${speed_kp_norm_per_kt}</gain>
-    </pure_gain>
-    <pid name="acas/ap/at-i-norm">
-      <input>acas/ap/tas-err-kts</input>
-      <kp>0.0</kp>
+      <kp>${speed_kp_norm_per_kt}</kp>
       <ki>${speed_ki_norm_per_kt_s}</ki>
       <kd>0.0</kd>
       <trigger>acas/ap/integrator-trigger</trigger>
-      <clipto><min>-1.0</min><max>1.0</max></clipto>
     </pid>
     <summer name="acas/ap/throttle-cmd-norm">
       <input>acas/throttle-trim-norm</input>
-      <input>acas/ap/at-p-norm</input>
-      <input>acas/ap/at-i-norm</input>
+      <input>acas/ap/at-pi-norm</input>
       <clipto><min>0.0</min><max>1.0</max></clipto>
     </summer>
     <switch name="acas/ap/throttle-out-norm">

@@ -58,12 +58,14 @@ FPS = FT  # metres per second per foot-per-second
 # The vertical-speed reference accelerates at this fraction of the envelope's vertical
 # acceleration limit, leaving room for the loop's own overshoot.
 VS_REF_ACCEL_FRACTION = 0.8
+# The autothrottle sees at most this speed error: a large speed change is flown at a bounded
+# thrust change (the guidance rate-limits the speed target within the envelope).
+TAS_ERR_MAX_KT = 5.0
 
 # Autopilot gains every [autopilot] table must give (unit in the name, see the template).
 GAIN_KEYS = (
     "roll_ff_norm_per_rad",
     "roll_kp_norm_per_rad",
-    "roll_ki_norm_per_rad_s",
     "roll_kd_norm_per_rad_per_s",
     "vs_kp_norm_per_fps",
     "vs_ki_norm_per_ft",
@@ -80,7 +82,6 @@ P_BANK_CMD = "acas/bank-cmd-rad"
 P_VS_CMD = "acas/vs-cmd-fps"
 P_TAS_CMD = "acas/tas-cmd-kts"
 P_VS_TRIM = "acas/vs-trim-fps"
-P_TAS_TRIM = "acas/tas-trim-kts"
 P_THROTTLE_TRIM = "acas/throttle-trim-norm"
 IC_ORDER = (
     "ic/lat-geod-rad",
@@ -103,7 +104,6 @@ WRITTEN = (
     P_VS_CMD,
     P_TAS_CMD,
     P_VS_TRIM,
-    P_TAS_TRIM,
     P_THROTTLE_TRIM,
 )
 
@@ -223,13 +223,15 @@ def render_autopilot(gains: dict[str, float], envelope: Envelope, n_engines: int
     """The autopilot template with the gains and the envelope limits in JSBSim units."""
     values = {k: _fmt(v) for k, v in gains.items()}
     values.update(
+        roll_ff_plus_kp_norm_per_rad=_fmt(
+            gains["roll_ff_norm_per_rad"] + gains["roll_kp_norm_per_rad"]
+        ),
+        tas_err_max_kts=_fmt(TAS_ERR_MAX_KT),
         bank_limit_rad=_fmt(envelope.bank_limit_rad),
-        bank_limit_x2_rad=_fmt(2.0 * envelope.bank_limit_rad),
         roll_rate_rad_s=_fmt(envelope.roll_rate_rad_s),
         vs_min_fps=_fmt(envelope.vs_min_mps / FPS),
         vs_max_fps=_fmt(envelope.vs_max_mps / FPS),
         vert_accel_max_fps2=_fmt(VS_REF_ACCEL_FRACTION * envelope.vert_accel_max_mps2 / FPS),
-        long_accel_max_kts_sec=_fmt(envelope.long_accel_max_mps2 / KT),
         throttle_outputs="\n".join(
             f"      <output>fcs/throttle-cmd-norm[{i}]</output>" for i in range(n_engines)
         ),
@@ -415,6 +417,10 @@ class JSBSimAircraft:
         self._set("gear/gear-pos-norm", 0.0)
         for prop in ("fcs/aileron-cmd-norm", "fcs/rudder-cmd-norm", "fcs/elevator-cmd-norm"):
             self._set(prop, 0.0)
+        # The trim trims the aircraft with its (integrator-free) autopilot holding these.
+        self._set(P_VS_TRIM, s.vs_mps / FPS)
+        self._set(P_VS_CMD, s.vs_mps / FPS)
+        self._set(P_BANK_CMD, 0.0)
         self._log.take()
         try:
             # Not through the property node: a C++ exception thrown inside a property
@@ -428,7 +434,6 @@ class JSBSimAircraft:
         tas_kt = self._get("velocities/vtrue-kts")
         vs_fps = self._get("velocities/h-dot-fps")
         self._set(P_THROTTLE_TRIM, thr)
-        self._set(P_TAS_TRIM, tas_kt)
         self._set(P_VS_TRIM, vs_fps)
         self._set(P_TAS_CMD, tas_kt)
         self._set(P_VS_CMD, vs_fps)

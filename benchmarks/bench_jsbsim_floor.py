@@ -1,0 +1,137 @@
+"""JSBSim floor vs JSBSimDynamics: what the dynamics adapter adds to JSBSim itself.
+
+The floor (:func:`bare_floor`) loads the stock models, trims them and runs ``FGFDMExec.run()``
+for the simulated time, nothing else. :func:`dynamics_run` does the same flight through
+:class:`acas_fdm.dynamics.jsbsim_model.JSBSimDynamics` (generated models with the autopilot
+system, trim checks, setpoints written and states read every cycle). Both are timed in this
+process, wall clock, and the median of several repeats is printed side by side.
+
+    python benchmarks/bench_jsbsim_floor.py --aircraft 8 --seconds 300 --repeats 5
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import statistics
+import time
+
+os.environ.setdefault("JSBSIM_DEBUG", "0")
+
+import numpy as np
+
+from acas_fdm.aircraft import available_types, load_type
+from acas_fdm.dynamics.base import InitialState, Setpoints
+from acas_fdm.dynamics.jsbsim_model import JSBSimDynamics, quiet_logger, tas_for_mach
+from acas_fdm.geo import LocalFrame
+from acas_fdm.units import FT, NM
+
+RATE_HZ = 120.0
+MACH = 0.76
+RADIUS_M = 90.0 * NM
+
+
+def convergence(types: list[str]) -> list[InitialState]:
+    """Aircraft on a 90 NM circle flying to its centre, alternately at FL260 and FL340."""
+    n = len(types)
+    out = []
+    for i, t in enumerate(types):
+        bearing = 2.0 * math.pi * i / n
+        alt_m = (26000.0 if i % 2 == 0 else 34000.0) * FT
+        out.append(
+            InitialState(
+                aircraft_id=f"AC{i:03d}",
+                type_name=t,
+                pos_m=(RADIUS_M * math.sin(bearing), RADIUS_M * math.cos(bearing), alt_m),
+                heading_rad=(bearing + math.pi) % (2.0 * math.pi),
+                tas_mps=tas_for_mach(MACH, alt_m),
+            )
+        )
+    return out
+
+
+def bare_floor(types: list[str], seconds: float) -> float:
+    """Wall seconds to load, trim and step the stock JSBSim models for ``seconds``."""
+    import jsbsim
+
+    quiet_logger()
+    frame = LocalFrame(45.0, 5.0)
+    t0 = time.perf_counter()
+    starts = convergence(types)
+    lat, lon, _ = frame.to_geodetic(np.array([s.pos_m for s in starts]))
+    fdms = []
+    for i, s in enumerate(starts):
+        fdm = jsbsim.FGFDMExec(jsbsim.get_default_root_dir())
+        fdm.set_debug_level(0)
+        fdm.load_model(load_type(s.type_name).jsbsim_model)
+        fdm.disable_input()
+        fdm.disable_output()
+        fdm.set_dt(1.0 / RATE_HZ)
+        fdm["ic/lat-geod-rad"] = float(lat[i])
+        fdm["ic/long-gc-rad"] = float(lon[i])
+        fdm["ic/h-sl-ft"] = s.pos_m[2] / FT
+        fdm["ic/mach"] = MACH
+        fdm["ic/psi-true-rad"] = s.heading_rad
+        fdm["ic/gamma-rad"] = 0.0
+        fdm.run_ic()
+        fdm["propulsion/set-running"] = -1
+        fdm["gear/gear-cmd-norm"] = 0.0
+        fdm.do_trim(1)
+        fdms.append(fdm)
+    n_steps = round(seconds * RATE_HZ)
+    for fdm in fdms:
+        run = fdm.run
+        for _ in range(n_steps):
+            run()
+    return time.perf_counter() - t0
+
+
+def dynamics_run(
+    types: list[str], seconds: float, cycle_s: float = 10.0, workers: int = 1
+) -> float:
+    """Wall seconds for the same flight through JSBSimDynamics, setpoints every cycle."""
+    t0 = time.perf_counter()
+    starts = convergence(types)
+    dyn = JSBSimDynamics(LocalFrame(45.0, 5.0), workers=workers, rate_hz=RATE_HZ)
+    try:
+        state = dyn.reset(starts, [load_type(t).envelope for t in types])
+        tas = np.array([s.tas_mps for s in starts])
+        for k in range(round(seconds / cycle_s)):
+            # Something to do each cycle: a gentle weave, the setpoints change every cycle.
+            bank = np.full(len(types), math.radians(10.0) * math.sin(0.1 * k))
+            vs = np.where(state.pos_m[:, 2] < 30000.0 * FT, 2.0, -2.0)
+            state = dyn.step(Setpoints(bank_rad=bank, vs_mps=vs, tas_mps=tas), cycle_s)
+    finally:
+        dyn.close()
+    return time.perf_counter() - t0
+
+
+def fleet(n: int) -> list[str]:
+    types = available_types()
+    return [types[i % len(types)] for i in range(n)]
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--aircraft", type=int, default=8)
+    parser.add_argument("--seconds", type=float, default=300.0, help="simulated seconds")
+    parser.add_argument("--cycle-s", type=float, default=10.0)
+    parser.add_argument("--repeats", type=int, default=5)
+    args = parser.parse_args()
+    types = fleet(args.aircraft)
+    floor, dyn = [], []
+    for _ in range(args.repeats):
+        floor.append(bare_floor(types, args.seconds))
+        dyn.append(dynamics_run(types, args.seconds, args.cycle_s))
+    f, d = statistics.median(floor), statistics.median(dyn)
+    print(f"{args.aircraft} aircraft, {args.seconds:g} simulated s, cycle {args.cycle_s:g} s,")
+    print(f"median of {args.repeats} repeats (wall s)")
+    print(f"{'bare JSBSim floor':<24}{f:8.3f}")
+    print(f"{'JSBSimDynamics':<24}{d:8.3f}")
+    print(f"{'ratio':<24}{d / f:8.3f}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

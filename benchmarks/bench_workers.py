@@ -1,0 +1,43 @@
+"""JSBSimDynamics on one process vs worker processes: the speed-up of ``--workers``.
+
+python benchmarks/bench_workers.py --aircraft 16 --seconds 300 --repeats 3
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from bench_jsbsim_floor import dynamics_run, fleet
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--aircraft", type=int, default=16)
+    parser.add_argument("--seconds", type=float, default=300.0, help="simulated seconds")
+    parser.add_argument("--cycle-s", type=float, default=10.0)
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--repeats", type=int, default=3)
+    args = parser.parse_args()
+    types = fleet(args.aircraft)
+    one, many = [], []
+    for _ in range(args.repeats):
+        one.append(dynamics_run(types, args.seconds, args.cycle_s, workers=1))
+        many.append(dynamics_run(types, args.seconds, args.cycle_s, workers=args.workers))
+    a, b = statistics.median(one), statistics.median(many)
+    print(f"{args.aircraft} aircraft, {args.seconds:g} simulated s, cycle {args.cycle_s:g} s,")
+    print(f"median of {args.repeats} repeats (wall s, start-up and reset included)")
+    print(f"{'workers=1':<16}{a:8.3f}   {args.seconds * 1.0 / a:7.1f} sim s per wall s")
+    print(
+        f"{f'workers={args.workers}':<16}{b:8.3f}   {args.seconds * 1.0 / b:7.1f} sim s per wall s"
+    )
+    print(f"{'speed-up':<16}{a / b:8.3f}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
