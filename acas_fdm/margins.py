@@ -60,7 +60,6 @@ def linearise(type_name: str, alt_ft: float, mach: float, rate_hz: float = 120.0
 
     from acas_fdm.aircraft import load_type
     from acas_fdm.dynamics.jsbsim_model import (
-        P_ENGAGE,
         AircraftStart,
         JSBSimAircraft,
         ModelFolder,
@@ -79,10 +78,9 @@ def linearise(type_name: str, alt_ft: float, mach: float, rate_hz: float = 120.0
             tas_mps=tas_for_mach(mach, alt_ft * FT),
             vs_mps=0.0,
         )
-        ac = JSBSimAircraft(start, load_type(type_name).envelope, folder, rate_hz)
+        # The bare aircraft (the plant): the loops are closed below, not inside JSBSim.
+        ac = JSBSimAircraft(start, load_type(type_name).envelope, folder, rate_hz, autopilot=False)
         ac.reset()
-        # Disengaged, the autopilot passes the model's own commands through.
-        ac.fdm[P_ENGAGE] = 0.0
         lin = jsbsim.FGLinearization(ac.fdm)
         return LinearPlant(
             type_name=type_name,
@@ -239,8 +237,12 @@ def run(args: argparse.Namespace) -> int:
     from acas_fdm.dynamics.jsbsim_model import autopilot_gains
 
     gains = autopilot_gains(args.type)
-    print(f"autopilot loop margins, {args.type} (loop at a time, other loops closed)")
-    print(f"{'alt_ft':>8} {'mach':>5} {'loop':<15} {'gm_db':>7} {'pm_deg':>7} {'wc_rad_s':>8}")
+    print(f"autopilot loop margins, {args.type} (loop at a time, other loops closed;")
+    print("gm_low_db: gain decrease to instability of a conditionally stable loop)")
+    print(
+        f"{'alt_ft':>8} {'mach':>5} {'loop':<15} {'gm_db':>7} {'gm_low_db':>9}"
+        f" {'pm_deg':>7} {'wc_rad_s':>8}"
+    )
     worst = math.inf
     for alt_ft in args.alt_ft:
         for mach in args.mach:
@@ -254,8 +256,8 @@ def run(args: argparse.Namespace) -> int:
                 worst = min(worst, m.phase_margin_deg)
                 print(
                     f"{alt_ft:8.0f} {mach:5.2f} {m.loop:<15} {m.gain_margin_db:7.1f}"
-                    f" {m.phase_margin_deg:7.1f} {m.crossover_rad_s:8.3f}"
-                    + ("" if stable else "  CLOSED LOOP UNSTABLE")
+                    f" {m.gain_reduction_db:9.1f} {m.phase_margin_deg:7.1f}"
+                    f" {m.crossover_rad_s:8.3f}" + ("" if stable else "  CLOSED LOOP UNSTABLE")
                 )
             if not stable:
                 worst = -math.inf

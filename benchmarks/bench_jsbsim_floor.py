@@ -91,20 +91,29 @@ def dynamics_run(
     types: list[str], seconds: float, cycle_s: float = 10.0, workers: int = 1
 ) -> float:
     """Wall seconds for the same flight through JSBSimDynamics, setpoints every cycle."""
+    return dynamics_run_split(types, seconds, cycle_s, workers)[0]
+
+
+def dynamics_run_split(
+    types: list[str], seconds: float, cycle_s: float = 10.0, workers: int = 1
+) -> tuple[float, float]:
+    """(total, stepping only) wall seconds of :func:`dynamics_run`."""
     t0 = time.perf_counter()
     starts = convergence(types)
     dyn = JSBSimDynamics(LocalFrame(45.0, 5.0), workers=workers, rate_hz=RATE_HZ)
     try:
         state = dyn.reset(starts, [load_type(t).envelope for t in types])
         tas = np.array([s.tas_mps for s in starts])
+        t1 = time.perf_counter()
         for k in range(round(seconds / cycle_s)):
             # Something to do each cycle: a gentle weave, the setpoints change every cycle.
             bank = np.full(len(types), math.radians(10.0) * math.sin(0.1 * k))
             vs = np.where(state.pos_m[:, 2] < 30000.0 * FT, 2.0, -2.0)
             state = dyn.step(Setpoints(bank_rad=bank, vs_mps=vs, tas_mps=tas), cycle_s)
+        t2 = time.perf_counter()
     finally:
         dyn.close()
-    return time.perf_counter() - t0
+    return time.perf_counter() - t0, t2 - t1
 
 
 def fleet(n: int) -> list[str]:

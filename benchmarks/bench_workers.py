@@ -12,7 +12,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from bench_jsbsim_floor import dynamics_run, fleet
+from bench_jsbsim_floor import dynamics_run_split, fleet
 
 
 def main() -> int:
@@ -26,16 +26,16 @@ def main() -> int:
     types = fleet(args.aircraft)
     one, many = [], []
     for _ in range(args.repeats):
-        one.append(dynamics_run(types, args.seconds, args.cycle_s, workers=1))
-        many.append(dynamics_run(types, args.seconds, args.cycle_s, workers=args.workers))
-    a, b = statistics.median(one), statistics.median(many)
+        one.append(dynamics_run_split(types, args.seconds, args.cycle_s, workers=1))
+        many.append(dynamics_run_split(types, args.seconds, args.cycle_s, workers=args.workers))
+    a = [statistics.median(x[k] for x in one) for k in (0, 1)]
+    b = [statistics.median(x[k] for x in many) for k in (0, 1)]
     print(f"{args.aircraft} aircraft, {args.seconds:g} simulated s, cycle {args.cycle_s:g} s,")
-    print(f"median of {args.repeats} repeats (wall s, start-up and reset included)")
-    print(f"{'workers=1':<16}{a:8.3f}   {args.seconds * 1.0 / a:7.1f} sim s per wall s")
-    print(
-        f"{f'workers={args.workers}':<16}{b:8.3f}   {args.seconds * 1.0 / b:7.1f} sim s per wall s"
-    )
-    print(f"{'speed-up':<16}{a / b:8.3f}")
+    print(f"median of {args.repeats} repeats, wall s (total includes start-up and trim)")
+    print(f"{'':<16}{'total':>8}{'stepping':>10}{'sim s/wall s':>14}")
+    for name, x in (("workers=1", a), (f"workers={args.workers}", b)):
+        print(f"{name:<16}{x[0]:8.3f}{x[1]:10.3f}{args.seconds / x[0]:14.1f}")
+    print(f"{'speed-up':<16}{a[0] / b[0]:8.3f}{a[1] / b[1]:10.3f}")
     return 0
 
 

@@ -183,6 +183,11 @@ def test_phase_margin_at_least_30_deg(type_name: str, alt_ft: float, mach: float
     from acas_fdm.margins import closed_loop_stable, linearise, loop_margins
 
     plant = linearise(type_name, alt_ft, mach)
+    # The plant is the bare aircraft: the controls act (no autopilot inside overwriting them).
+    ix = {n: i for i, n in enumerate(plant.x_names)}
+    assert plant.b[ix["Q"], plant.u_names.index("DeCmd")] < -0.05
+    assert plant.b[ix["P"], plant.u_names.index("DaCmd")] > 0.05
+    assert plant.b[ix["Vt"], plant.u_names.index("ThtlCmd")] > 1.0
     gains = jm.autopilot_gains(type_name)
     assert closed_loop_stable(plant, gains), type_name
     omega = np.logspace(-3.0, 2.5, 1500)
@@ -250,6 +255,25 @@ def test_workers_give_identical_states() -> None:
         assert a.extra.keys() == b.extra.keys()
         for key in a.extra:
             assert np.array_equal(a.extra[key], b.extra[key]), key
+
+
+def test_start_in_a_climb_and_straight_track() -> None:
+    """A start with a vertical speed is trimmed on that flight path and keeps it; with wings
+    level the track in the simulation frame keeps the start heading."""
+    s = InitialState(
+        aircraft_id="climber",
+        type_name="A320",
+        pos_m=(-60.0 * NM, 40.0 * NM, 28000.0 * FT),
+        heading_rad=120.0 * DEG,
+        tas_mps=jm.tas_for_mach(0.74, 28000.0 * FT),
+        vs_mps=1200.0 * FPM,
+    )
+    with jm.JSBSimDynamics(FRAME) as dyn:
+        first, states = fly(dyn, [s], [0.0], [1200.0], 60.0, 10.0)
+    for st in (first, *states):
+        assert abs(st.vel_mps[0, 2] / FPM - 1200.0) < 60.0
+        track = np.arctan2(st.vel_mps[0, 0], st.vel_mps[0, 1])
+        assert abs(track - s.heading_rad) < 0.3 * DEG
 
 
 def test_untrimmable_condition_is_a_clear_error() -> None:

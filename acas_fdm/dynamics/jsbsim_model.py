@@ -107,6 +107,17 @@ WRITTEN = (
     P_THROTTLE_TRIM,
 )
 
+# Properties the autopilot system reads (must exist in the model) and the FCS inputs it drives
+# (the stock FCS must read them, or the system's output would silently create a dead one).
+READ_BY_AUTOPILOT = (
+    "attitude/phi-rad",
+    "velocities/p-rad_sec",
+    "velocities/q-rad_sec",
+    "velocities/h-dot-fps",
+    "velocities/vtrue-kts",
+)
+DRIVEN_FCS_INPUTS = ("fcs/roll-trim-cmd-norm", "fcs/elevator-cmd-norm")
+
 # Raw state read at the end of every cycle, in JSBSim units; one row per aircraft.
 RAW_PROPS = (
     "position/lat-geod-rad",
@@ -270,10 +281,12 @@ class ModelFolder:
         self.aircraft_dir.mkdir()
         self.systems_dir.mkdir()
         self.engine_dir = jsbsim_root() / "engine"
-        self._models: dict[tuple[str, Envelope], str] = {}
+        self._models: dict[tuple[str, Envelope, bool], str] = {}
 
-    def model_for(self, type_name: str, envelope: Envelope) -> str:
-        key = (type_name, envelope)
+    def model_for(self, type_name: str, envelope: Envelope, autopilot: bool = True) -> str:
+        """Name of the generated model; ``autopilot=False``: the stock aircraft without the
+        autopilot system (the bare plant, for the linearisation)."""
+        key = (type_name, envelope, autopilot)
         name = self._models.get(key)
         if name is not None:
             return name
@@ -282,6 +295,12 @@ class ModelFolder:
         if not stock.is_file():
             raise DynamicsError(f"{type_name}: JSBSim model {ac_type.jsbsim_model!r} not found")
         xml = stock.read_text()
+        for prop in DRIVEN_FCS_INPUTS:
+            if not re.search(rf"<input>\s*-?{re.escape(prop)}\s*</input>", _COMMENT.sub("", xml)):
+                raise DynamicsError(
+                    f"{type_name}: the FCS of JSBSim model {ac_type.jsbsim_model!r} does not"
+                    f" read {prop}, which the autopilot drives"
+                )
         gains = autopilot_gains(type_name)
         name = f"acas_{len(self._models)}_{re.sub(r'[^A-Za-z0-9]', '_', ac_type.jsbsim_model)}"
         system = f"{SYSTEM_NAME}_{len(self._models)}"
@@ -290,7 +309,10 @@ class ModelFolder:
         xml = _top_level_io_removed(xml)
         if "<flight_control" not in xml:
             raise DynamicsError(f"{type_name}: model has no <flight_control> section")
-        xml = xml.replace("<flight_control", f'<system file="{system}"/>\n    <flight_control', 1)
+        if autopilot:
+            xml = xml.replace(
+                "<flight_control", f'<system file="{system}"/>\n    <flight_control', 1
+            )
         folder = self.aircraft_dir / name
         folder.mkdir()
         (folder / f"{name}.xml").write_text(xml)
@@ -337,14 +359,21 @@ class JSBSimAircraft:
     """One FGFDMExec and its cached property nodes; the unit the workers own."""
 
     def __init__(
-        self, start: AircraftStart, envelope: Envelope, folder: ModelFolder, rate_hz: float
+        self,
+        start: AircraftStart,
+        envelope: Envelope,
+        folder: ModelFolder,
+        rate_hz: float,
+        *,
+        autopilot: bool = True,
     ) -> None:
         import jsbsim
 
         self.start = start
         self.envelope = envelope
+        self.autopilot = autopilot
         self._log = quiet_logger()
-        model = folder.model_for(start.type_name, envelope)
+        model = folder.model_for(start.type_name, envelope, autopilot)
         fdm = jsbsim.FGFDMExec(str(folder.root))
         fdm.set_debug_level(0)
         fdm.set_aircraft_path(str(folder.aircraft_dir))
@@ -359,22 +388,29 @@ class JSBSimAircraft:
         known = _catalogue(fdm)
         n_eng = int(fdm.get_propulsion().get_num_engines())
         throttles = [f"fcs/throttle-cmd-norm[{i}]" for i in range(n_eng)]
-        missing = [p for p in (*WRITTEN, *throttles, *RAW_PROPS) if _base_name(p) not in known]
+        written = [p for p in WRITTEN if autopilot or not p.startswith("acas/")]
+        checked = (*written, *throttles, *RAW_PROPS, *READ_BY_AUTOPILOT)
+        missing = [p for p in checked if _base_name(p) not in known]
         if missing:
             raise DynamicsError(
                 f"{start.type_name}: properties missing from the loaded model: {missing}"
             )
         pm = fdm.get_property_manager()
-        self._nodes = {p: _node(pm, p) for p in (*WRITTEN, *RAW_PROPS)}
+        self._nodes = {p: _node(pm, p) for p in (*written, *RAW_PROPS)}
         self._raw_nodes = [self._nodes[p] for p in RAW_PROPS]
-        self._bank = self._nodes[P_BANK_CMD]
-        self._vs = self._nodes[P_VS_CMD]
-        self._tas = self._nodes[P_TAS_CMD]
+        if autopilot:
+            self._bank = self._nodes[P_BANK_CMD]
+            self._vs = self._nodes[P_VS_CMD]
+            self._tas = self._nodes[P_TAS_CMD]
         self._throttles = [_node(pm, p) for p in throttles]
         self.n_engines = n_eng
 
     def _set(self, prop: str, value: float) -> None:
         self._nodes[prop].set_double_value(float(value))
+
+    def _set_ap(self, prop: str, value: float) -> None:
+        if self.autopilot:
+            self._set(prop, value)
 
     def _get(self, prop: str) -> float:
         return float(self._nodes[prop].get_double_value())
@@ -407,7 +443,7 @@ class JSBSimAircraft:
         import jsbsim
 
         s = self.start
-        self._set(P_ENGAGE, 0.0)
+        self._set_ap(P_ENGAGE, 0.0)
         alt_ft = s.alt_m / FT
         self._run_ic(alt_ft)
         # ic/h-sl-ft is above the local sea-level radius; the frame uses geodetic altitude.
@@ -418,9 +454,9 @@ class JSBSimAircraft:
         for prop in ("fcs/aileron-cmd-norm", "fcs/rudder-cmd-norm", "fcs/elevator-cmd-norm"):
             self._set(prop, 0.0)
         # The trim trims the aircraft with its (integrator-free) autopilot holding these.
-        self._set(P_VS_TRIM, s.vs_mps / FPS)
-        self._set(P_VS_CMD, s.vs_mps / FPS)
-        self._set(P_BANK_CMD, 0.0)
+        self._set_ap(P_VS_TRIM, s.vs_mps / FPS)
+        self._set_ap(P_VS_CMD, s.vs_mps / FPS)
+        self._set_ap(P_BANK_CMD, 0.0)
         self._log.take()
         try:
             # Not through the property node: a C++ exception thrown inside a property
@@ -433,12 +469,12 @@ class JSBSimAircraft:
         thr = float(self._throttles[0].get_double_value())
         tas_kt = self._get("velocities/vtrue-kts")
         vs_fps = self._get("velocities/h-dot-fps")
-        self._set(P_THROTTLE_TRIM, thr)
-        self._set(P_VS_TRIM, vs_fps)
-        self._set(P_TAS_CMD, tas_kt)
-        self._set(P_VS_CMD, vs_fps)
-        self._set(P_BANK_CMD, 0.0)
-        self._set(P_ENGAGE, 1.0)
+        self._set_ap(P_THROTTLE_TRIM, thr)
+        self._set_ap(P_VS_TRIM, vs_fps)
+        self._set_ap(P_TAS_CMD, tas_kt)
+        self._set_ap(P_VS_CMD, vs_fps)
+        self._set_ap(P_BANK_CMD, 0.0)
+        self._set_ap(P_ENGAGE, 1.0)
         return self.raw()
 
     def _check_trim(self) -> None:
@@ -475,6 +511,8 @@ class JSBSimAircraft:
 
     def step(self, bank_rad: float, vs_mps: float, tas_mps: float, n_steps: int) -> F64:
         """Write the setpoints, run ``n_steps`` model steps, return the raw state."""
+        if not self.autopilot:
+            raise DynamicsError("setpoints need the autopilot: this aircraft has none")
         lo, hi = self.tas_limits_kt()
         self._bank.set_double_value(float(bank_rad))
         self._vs.set_double_value(float(vs_mps) / FPS)

@@ -81,7 +81,10 @@ class WorkerPool:
         parts: list[F64] = []
         errors: list[str] = []
         for conn in self._conns[:used]:
-            status, payload = conn.recv()
+            try:
+                status, payload = conn.recv()
+            except (EOFError, OSError):
+                status, payload = "error", "a JSBSim worker process died"
             if status == "ok":
                 parts.append(payload)
             else:
@@ -100,6 +103,8 @@ class WorkerPool:
         return raw
 
     def step(self, bank_rad: F64, vs_mps: F64, tas_mps: F64, n_steps: int) -> F64:
+        if not self._slices:
+            return np.zeros((0, 0))
         for conn, sl in zip(self._conns, self._slices, strict=False):
             conn.send(("step", bank_rad[sl], vs_mps[sl], tas_mps[sl], n_steps))
         return self._gather(len(self._slices))
