@@ -196,9 +196,9 @@ def test_phase_margin_at_least_30_deg(type_name: str, alt_ft: float, mach: float
         assert m.gain_margin_db >= 6.0, f"{type_name} {m.loop}: GM {m.gain_margin_db:.1f} dB"
 
 
-def _own_socket_inodes() -> set[str]:
+def _socket_inodes(pid: str = "self") -> set[str]:
     inodes = set()
-    for fd in Path("/proc/self/fd").iterdir():
+    for fd in Path(f"/proc/{pid}/fd").iterdir():
         try:
             target = os.readlink(fd)
         except OSError:
@@ -229,7 +229,18 @@ def test_no_listening_socket() -> None:
     initial = [start(0, "737", 30000.0, 0.76), start(1, "737", 31000.0, 0.76)]
     with jm.JSBSimDynamics(FRAME) as dyn:
         fly(dyn, initial, [10.0, 0.0], [0.0, 500.0], 5.0, 1.0)
-        assert _listening(_own_socket_inodes()) == []
+        assert _listening(_socket_inodes()) == []
+
+
+@pytest.mark.skipif(not Path("/proc/net/tcp").exists(), reason="needs /proc/net")
+def test_no_listening_socket_in_workers() -> None:
+    initial = [start(i, "737", 30000.0 + 1000.0 * i, 0.76) for i in range(4)]
+    with jm.JSBSimDynamics(FRAME, workers=2) as dyn:
+        fly(dyn, initial, [10.0, 0.0, -5.0, 0.0], [0.0, 500.0, 0.0, -500.0], 5.0, 1.0)
+        pids = [str(p.pid) for p in dyn._pool._procs]
+        assert len(pids) == 2
+        inodes = _socket_inodes().union(*(_socket_inodes(pid) for pid in pids))
+        assert _listening(inodes) == []
 
 
 def test_workers_give_identical_states() -> None:
