@@ -27,6 +27,7 @@ import shutil
 import string
 import tempfile
 import threading
+import weakref
 from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
@@ -276,6 +277,8 @@ class ModelFolder:
 
     def __init__(self) -> None:
         self.root = Path(tempfile.mkdtemp(prefix="acas-fdm-jsbsim-"))
+        # Removed at remove(), or when garbage-collected, or at interpreter exit.
+        self._cleanup = weakref.finalize(self, shutil.rmtree, str(self.root), True)
         self.aircraft_dir = self.root / "aircraft"
         self.systems_dir = self.root / "systems"
         self.aircraft_dir.mkdir()
@@ -320,7 +323,7 @@ class ModelFolder:
         return name
 
     def remove(self) -> None:
-        shutil.rmtree(self.root, ignore_errors=True)
+        self._cleanup()
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
