@@ -333,3 +333,13 @@ def test_cycle_must_be_whole_model_steps() -> None:
         sp = Setpoints(bank_rad=np.zeros(1), vs_mps=np.zeros(1), tas_mps=np.full(1, 230.0))
         with pytest.raises(DynamicsError, match="whole number"):
             dyn.step(sp, 1.0 / 7.0)
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_empty_fleet_and_step_before_reset(workers: int) -> None:
+    with jm.JSBSimDynamics(FRAME, workers=workers) as dyn:
+        sp = Setpoints(bank_rad=np.zeros(0), vs_mps=np.zeros(0), tas_mps=np.zeros(0))
+        with pytest.raises(DynamicsError, match="before"):
+            dyn.step(sp, 1.0)
+        assert dyn.reset([], []).n == 0
+        assert dyn.step(sp, 1.0).pos_m.shape == (0, 3)

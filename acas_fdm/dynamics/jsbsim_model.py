@@ -650,11 +650,18 @@ class JSBSimDynamics:
         self._local: LocalFleet | None = None
         self._pool: Any = None
         self._n = 0
+        self._ready = False
+        if workers > 1:
+            # Started now, so the workers' interpreter start-up overlaps the caller's own.
+            from acas_fdm.dynamics.jsbsim_workers import WorkerPool
+
+            self._pool = WorkerPool(workers, self.rate_hz)
 
     def reset(self, initial: list[InitialState], envelopes: list[Envelope]) -> FleetState:
         if len(initial) != len(envelopes):
             raise DynamicsError(f"{len(initial)} initial states but {len(envelopes)} envelopes")
         starts = starts_from(initial, self.frame)
+        self._ready = False
         self._n = len(starts)
         if self.workers == 1:
             if self._local is None:
@@ -666,9 +673,12 @@ class JSBSimDynamics:
             if self._pool is None:
                 self._pool = WorkerPool(self.workers, self.rate_hz)
             raw = self._pool.reset(starts, envelopes)
+        self._ready = True
         return raw_to_state(raw, self.frame)
 
     def step(self, setpoints: Setpoints, cycle_s: float) -> FleetState:
+        if not self._ready:
+            raise DynamicsError("step() before a successful reset()")
         n_steps = steps_per_cycle(cycle_s, self.rate_hz)
         bank = np.asarray(setpoints.bank_rad, dtype=np.float64)
         vs = np.asarray(setpoints.vs_mps, dtype=np.float64)
@@ -680,10 +690,11 @@ class JSBSimDynamics:
         elif self._local is not None:
             raw = self._local.step(bank, vs, tas, n_steps)
         else:
-            raise DynamicsError("step() before reset()")
+            raise DynamicsError("step() after close()")
         return raw_to_state(raw, self.frame)
 
     def close(self) -> None:
+        self._ready = False
         if self._local is not None:
             self._local.close()
             self._local = None

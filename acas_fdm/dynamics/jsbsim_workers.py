@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from acas_fdm.dynamics.base import F64, DynamicsError, Envelope
+from acas_fdm.dynamics.jsbsim_model import RAW_PROPS
 
 START_METHOD = "spawn"
 JOIN_TIMEOUT_S = 10.0
@@ -91,7 +92,7 @@ class WorkerPool:
                 errors.append(str(payload))
         if errors:
             raise DynamicsError(errors[0])
-        return np.vstack(parts) if parts else np.zeros((0, 0))
+        return np.vstack(parts) if parts else np.zeros((0, len(RAW_PROPS)))
 
     def reset(self, starts: list[Any], envelopes: list[Envelope]) -> F64:
         self._slices = split(len(starts), len(self._conns))
@@ -104,7 +105,7 @@ class WorkerPool:
 
     def step(self, bank_rad: F64, vs_mps: F64, tas_mps: F64, n_steps: int) -> F64:
         if not self._slices:
-            return np.zeros((0, 0))
+            return np.zeros((0, len(RAW_PROPS)))
         for conn, sl in zip(self._conns, self._slices, strict=False):
             conn.send(("step", bank_rad[sl], vs_mps[sl], tas_mps[sl], n_steps))
         return self._gather(len(self._slices))
