@@ -86,9 +86,12 @@ def test_pair_force_from_own_view_only(traffic: Traffic, params: LogicParams) ->
     t = replace(traffic, cooperative=np.array([True, True]))
     f_01 = avoidance(t, params, umax(2)).pair_force[0, 1]
     swapped = Traffic(
-        pos_m=t.pos_m[::-1].copy(), vel_mps=t.vel_mps[::-1].copy(), acc_mps2=t.acc_mps2[::-1].copy(),
-        cooperative=t.cooperative[::-1].copy(), address=t.address[::-1].copy(),
-    )  # fmt: skip
+        pos_m=t.pos_m[::-1].copy(),
+        vel_mps=t.vel_mps[::-1].copy(),
+        acc_mps2=t.acc_mps2[::-1].copy(),
+        cooperative=t.cooperative[::-1].copy(),
+        address=t.address[::-1].copy(),
+    )
     f_10 = avoidance(swapped, params, umax(2)).pair_force[0, 1]
     np.testing.assert_allclose(f_10, -f_01, atol=1e-9)
 
@@ -98,15 +101,35 @@ def test_pair_force_from_own_view_only(traffic: Traffic, params: LogicParams) ->
 def test_sliding_force_is_tangent_with_norm_u(traffic: Traffic) -> None:
     """Sliding forces (the paper's level-off as a tangent projection, and every
     horizontal force) lie in the tangent plane and have the norm of U."""
-    params = replace(PARAMS, level_off=LevelOff.TANGENT)
+    params = replace(PARAMS, level_off=LevelOff.TANGENT, repulsive_blend_rad=0.0)
     avo = avoidance(traffic, params, np.full(len(traffic.pos_m), 1e6))
     f = avo.pair_force
     n = avo.potential.normal
-    active = avo.potential.active & traffic.cooperative[:, None]
+    active = avo.potential.active & traffic.cooperative[:, None] & (avo.pairs.q <= 0.0)
     dots = np.einsum("ijk,ijk->ij", f, n)
     assert np.all(np.abs(dots[active]) <= 1e-9 * (1 + avo.potential.u[active]))
     norms = np.linalg.norm(f, axis=-1)
     np.testing.assert_allclose(norms[active], avo.potential.u[active], rtol=1e-9)
+
+
+@settings(max_examples=200, deadline=None)
+@given(fleets(), st.floats(0.0, 1.2))
+def test_repulsive_blend_tilts_away_from_the_intruder(traffic: Traffic, blend: float) -> None:
+    """With a blend angle b the horizontal force keeps norm U, makes angle b with the
+    tangent plane and points away from the intruder (F . grad U <= 0)."""
+    params = replace(PARAMS, repulsive_blend_rad=blend, adaptive_blend_rad=0.0)
+    avo = avoidance(traffic, params, np.full(len(traffic.pos_m), 1e6))
+    active = avo.potential.active & traffic.cooperative[:, None] & (avo.mode != 3)
+    active &= avo.pairs.q <= 0.0  # diverging pairs exert no force (ignore_diverging)
+    f = avo.pair_force
+    n = avo.potential.normal.copy()
+    n[..., 2] = 0.0  # the blend flees horizontally
+    nn = np.linalg.norm(n, axis=-1)
+    ok = active & (nn > 1e-6)
+    u = avo.potential.u[ok]
+    np.testing.assert_allclose(np.linalg.norm(f, axis=-1)[ok], u, rtol=1e-9)
+    along = np.einsum("ijk,ijk->ij", f, n)[ok] / nn[ok]
+    assert np.all(along <= 1e-9 * (1 + u))
 
 
 @settings(max_examples=100, deadline=None)

@@ -66,7 +66,8 @@ def test_head_on_deviations_are_mirror_images(tmp_path: Path) -> None:
     y2 = traj[traj.aircraft == "AC2"]["y_nm"].to_numpy()  # westbound: right is north
     right1, right2 = -y1, y2
     assert right1.max() > 1.0 and right2.max() > 1.0  # each to its own right
-    assert right1.min() > -0.05 and right2.min() > -0.05
+    # Rejoining the route may overshoot a little; no avoidance to the left.
+    assert right1.min() > -0.1 * right1.max() and right2.min() > -0.1 * right2.max()
     assert abs(right1.max() - right2.max()) <= 0.05 * right1.max()
     # Separation from the trajectory itself: never within 4 NM while within 1000 ft.
     h = np.hypot(

@@ -22,6 +22,10 @@ class SignBy(Enum):
 
     VELOCITY = "velocity"
     ACCELERATION = "acceleration"
+    # Every cooperative pair: each aircraft moves to the right of its line of sight to
+    # the other, whatever the velocities (a one-way roundabout that never chatters).
+    # Passive intruders are still signed by own velocity.
+    LOS_RIGHT = "los_right"
 
 
 class TieBreak(Enum):
@@ -81,13 +85,20 @@ class LogicParams:
     eta_d_mps2: float = 1.0
     passive_factor: float = 2.0  # eta(passive) = passive_factor * eta(cooperative)
     saturation: Saturation = Saturation.PAIR
+    # Diverging pairs (d increasing) exert no force: with a large reaction volume the
+    # distance term would otherwise keep pushing aircraft that are already parting.
+    ignore_diverging: bool = True
     # Tilt of the horizontal sliding force away from the intruder (0: the paper's pure
     # sliding force). A repulsive share keeps a many-aircraft roundabout from tightening
     # into a ring (the ring trap); the pair stays symmetrical (both terms are odd).
-    repulsive_blend_rad: float = 0.0
+    repulsive_blend_rad: float = 0.3
+    # Extra tilt where the sliding line is along the pair's mean velocity (nearly parallel
+    # converging aircraft: sliding would be a speed change an airliner cannot make);
+    # scaled by |l . mean velocity direction|, a symmetric function of the pair.
+    adaptive_blend_rad: float = 0.0
     raw_cap_factor: float = 100.0  # Saturation.URGENCY only
     # Sliding direction strategy.
-    sign_by: SignBy = SignBy.VELOCITY
+    sign_by: SignBy = SignBy.LOS_RIGHT
     tie_break: TieBreak = TieBreak.LOS_RIGHT
     tie_tolerance: float = 0.02  # |l . w_hat| below this is a tie
     vs_threshold_mps: float = 2.54  # 500 ft/min: "climbing or descending"
@@ -107,6 +118,9 @@ class LogicParams:
     att_alt_gain_per_s: float = 0.05  # altitude error -> vertical speed demand
     att_vs_time_constant_s: float = 10.0  # vertical speed error -> acceleration
     att_accel_max_mps2: float = 1.5  # cap on the attractive acceleration
+    # Cap while the strongest threat is saturated (interpolated on U / limit): a weaker
+    # pull back to the plan while avoiding keeps a roundabout from tightening.
+    att_accel_avoiding_mps2: float = 0.75
     # Gradient guard: |q| = |r^T D w| floor relative to d * |w| (tau near CPA).
     grad_guard: float = 1e-3
     resolver: Resolver = Resolver.SFF

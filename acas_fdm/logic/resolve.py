@@ -69,6 +69,8 @@ def avoidance(traffic: Traffic, params: LogicParams, u_max_mps2: F64) -> Avoidan
     eta_scale = np.broadcast_to(eta_scale, (n, n))
     pot = potential(pp, params, vel, eta_scale, u_max_mps2, visible)
     avoiding = pot.active & traffic.cooperative[:, None]
+    if params.ignore_diverging:
+        avoiding &= pp.q <= 0.0
     if params.resolver is Resolver.NONE:
         unit = np.zeros((n, n, 3))
         mode = np.full((n, n), MODE_NONE, dtype=np.int64)
@@ -80,13 +82,22 @@ def avoidance(traffic: Traffic, params: LogicParams, u_max_mps2: F64) -> Avoidan
             pot.normal, pp.r, vel, traffic.acc_mps2, traffic.cooperative, traffic.address, params
         )
         unit, mode = dirs.unit, dirs.mode
-        if params.repulsive_blend_rad != 0.0:
+        if params.repulsive_blend_rad != 0.0 or params.adaptive_blend_rad != 0.0:
             # Flee along the horizontal part of -grad U, in the horizontal modes only.
             flee = -pot.normal.copy()
             flee[..., 2] = 0.0
             norm = np.linalg.norm(flee, axis=-1, keepdims=True)
             flee = np.where(norm > 1e-9, flee / np.where(norm > 1e-9, norm, 1.0), 0.0)
-            c, s = np.cos(params.repulsive_blend_rad), np.sin(params.repulsive_blend_rad)
+            angle = np.full((n, n), params.repulsive_blend_rad)
+            if params.adaptive_blend_rad != 0.0:
+                mean = vel[:, None, :2] + vel[None, :, :2]
+                mnorm = np.linalg.norm(mean, axis=-1)
+                lh = unit[..., :2]
+                align = np.abs(np.einsum("ijk,ijk->ij", lh, mean)) / np.where(
+                    mnorm > 1e-6, mnorm, 1.0
+                )
+                angle = angle + params.adaptive_blend_rad * np.where(mnorm > 1e-6, align, 0.0)
+            c, s = np.cos(angle)[..., None], np.sin(angle)[..., None]
             horizontal = (mode != MODE_LEVEL_OFF)[..., None]
             unit = np.where(horizontal, c * unit + s * flee, unit)
     magnitude = pot.u
@@ -129,6 +140,14 @@ def commands(
         plan.leg_start_m,
     )
     avo = avoidance(traffic, params, u_max_mps2)
+    if params.att_accel_avoiding_mps2 < params.att_accel_max_mps2:
+        threat = np.where(avo.pair_force.any(axis=-1), avo.potential.u, 0.0).max(axis=1)
+        level = np.clip(threat / u_max_mps2, 0.0, 1.0)
+        cap = params.att_accel_max_mps2 - level * (
+            params.att_accel_max_mps2 - params.att_accel_avoiding_mps2
+        )
+        norm = np.linalg.norm(att, axis=-1)
+        att = att * np.where(norm > cap, cap / np.where(norm > 0.0, norm, 1.0), 1.0)[:, None]
     if params.hold_level_when_threatened:
         dz = avo.pairs.r[..., 2]  # z_j - z_i
         toward = (avo.potential.active & (dz * att[:, None, 2] > 0.0)).any(axis=1)

@@ -63,7 +63,7 @@ def _unit(v: F64) -> tuple[F64, F64]:
 def signing_vectors(vel_mps: F64, acc_mps2: F64, params: LogicParams) -> F64:
     """Per aircraft, the vector that signs the direction: velocity, or acceleration
     (falling back on velocity component-wise where the acceleration is zero)."""
-    if params.sign_by is SignBy.VELOCITY:
+    if params.sign_by is not SignBy.ACCELERATION:
         return vel_mps
     h_acc = np.linalg.norm(acc_mps2[:, :2], axis=-1, keepdims=True) > 1e-6
     v_acc = np.abs(acc_mps2[:, 2:3]) > 1e-6
@@ -132,6 +132,8 @@ def sliding_directions(
     tie_sign = np.where(coop, coop_tie, rules_of_air)
     tie_sign = np.where(tie_sign == 0.0, 1.0, tie_sign)
     h_sign = np.where(tie, tie_sign, _sign(proj))
+    if params.sign_by is SignBy.LOS_RIGHT:
+        h_sign = np.where(coop, 1.0, h_sign)
     horizontal = h_sign[..., None] * l_hat
 
     # Vertical: climbing or descending towards the other.
