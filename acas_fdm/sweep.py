@@ -311,11 +311,16 @@ def _run_local(tasks: list[RunTask], workers: int) -> Iterator[Row]:
 
 def _run_dask(tasks: list[RunTask], scheduler: str) -> Iterator[Row]:
     """Rows in completion order, from a Dask distributed cluster at ``scheduler``."""
+    import uuid
+
     from dask.distributed import Client, as_completed
 
+    token = uuid.uuid4().hex[:8]  # two sweeps sharing a cluster never share task keys
     with Client(scheduler) as client:
         futures = {
-            client.submit(execute_task, task, key=f"acas-sweep-{task.key}", pure=False): task
+            client.submit(
+                execute_task, task, key=f"acas-sweep-{token}-{task.key}", pure=False
+            ): task
             for task in tasks
         }
         for fut in as_completed(futures):
@@ -476,8 +481,12 @@ def run_sweep(
     ordered = sorted(finished.values(), key=lambda r: order.get(r["run_key"], len(order)))
     write_rows(runs_path, columns, ordered)
     runs = pd.DataFrame([r for r in ordered if r["run_key"] in order], columns=columns)
+    runs.attrs["new_runs"] = bar.done
     for col in ("seed", *METRIC_COLUMNS):
         runs[col] = pd.to_numeric(runs[col], errors="coerce")
+    for p in spec.params:  # numeric parameters as numbers (sorting, plots)
+        if all(isinstance(v, int | float) and not isinstance(v, bool) for v in p.values):
+            runs[p.column] = pd.to_numeric(runs[p.column])
     cell_df = cells(runs, spec)
     cell_df.to_csv(out / CELLS_FILE, index=False, float_format="%.6g")
     if plot if plot is not None else spec.plot:
@@ -542,7 +551,8 @@ def run(args: argparse.Namespace) -> int:
         return 130
     failed = int((runs["status"] != STATUS_OK).sum())
     print(
-        f"{spec.name}: {len(runs)} runs ({failed} failed) in {time.perf_counter() - t0_s:.1f} s; "
+        f"{spec.name}: {len(runs)} runs ({runs.attrs.get('new_runs', 0)} new, {failed} failed) "
+        f"in {time.perf_counter() - t0_s:.1f} s; "
         f"{out / RUNS_FILE}, {out / CELLS_FILE}"
     )
     if failed:

@@ -209,6 +209,7 @@ def test_small_sweep_rows_and_cells(tmp_path: Path) -> None:
     runs = sweep.run_sweep(path, out_dir=tmp_path / "out", workers=2, progress=False)
     assert len(runs) == 2 * 2 * 2
     assert (runs["status"] == "ok").all()
+    assert runs["n"].dtype.kind == "i" and runs["range_nm"].dtype.kind == "i"
     rows = _rows(tmp_path / "out" / "runs.csv")
     assert [r["run_key"] for r in rows] == list(runs["run_key"])
     assert {(r["n"], r["range_nm"], r["seed"]) for r in rows} == {
