@@ -2,10 +2,10 @@
 
 - bank angle ``atan(a_lat / g)`` (``a_lat`` the command's component to the right of the
   ground track), within the bank limit and the load-factor limit;
-- vertical-speed target ``v_z + a_z * cycle``, the change rate-limited by the vertical
-  acceleration bound, within the climb and descent limits;
-- true-airspeed target ``V + a_long * cycle``, the change limited by the longitudinal
-  acceleration bound, within the CAS / Mach range at the current altitude.
+- vertical-speed target ``v_z + a_z * lead``, its change per cycle rate-limited by the
+  vertical acceleration bound, within the climb and descent limits;
+- true-airspeed target ``V + a_long * lead``, its change per cycle limited by the
+  longitudinal acceleration bound, within the CAS / Mach range at the current altitude.
 
 Route following is the same path: the attractive force is part of the command, so an
 aircraft flies its plan when nothing threatens it.
@@ -54,7 +54,30 @@ class EnvelopeArrays:
         return tas_min, np.maximum(tas_max, tas_min)
 
 
-def setpoints(accel_mps2: F64, state: FleetState, env: EnvelopeArrays, cycle_s: float) -> Setpoints:
+@dataclass(frozen=True, slots=True, kw_only=True)
+class GuidanceParams:
+    """Lead times turning an acceleration into a speed target: ``target = current +
+    a * lead``. With the attractive law's own time constants as leads, route following
+    asks for the planned speed and vertical speed directly, so an autopilot's lag does
+    not accumulate into a drift."""
+
+    vs_lead_s: float = 10.0
+    speed_lead_s: float = 20.0
+
+
+def setpoints(
+    accel_mps2: F64,
+    state: FleetState,
+    env: EnvelopeArrays,
+    cycle_s: float,
+    *,
+    previous: Setpoints | None = None,
+    params: GuidanceParams | None = None,
+) -> Setpoints:
+    """Setpoints for one cycle. The vertical-speed and speed targets move from their
+    ``previous`` values by at most the vertical / longitudinal acceleration bound times
+    the cycle."""
+    gp = params or GuidanceParams()
     vel = state.vel_mps
     vh = vel[:, :2]
     speed = np.linalg.norm(vh, axis=-1)
@@ -67,9 +90,14 @@ def setpoints(accel_mps2: F64, state: FleetState, env: EnvelopeArrays, cycle_s: 
     bank_load = np.arccos(1.0 / np.maximum(env.max_load_factor, 1.0 + 1e-9))
     bank_max = np.minimum(env.bank_limit_rad, bank_load)
     bank = np.clip(np.arctan(a_lat / G0), -bank_max, bank_max)
-    dvz = np.clip(accel_mps2[:, 2], -env.vert_accel_max_mps2, env.vert_accel_max_mps2) * cycle_s
-    vs = np.clip(vel[:, 2] + dvz, env.vs_min_mps, env.vs_max_mps)
-    dv = np.clip(a_long, -env.long_accel_max_mps2, env.long_accel_max_mps2) * cycle_s
+    vs = vel[:, 2] + accel_mps2[:, 2] * gp.vs_lead_s
+    tas = speed + a_long * gp.speed_lead_s
+    if previous is not None:
+        dvz = env.vert_accel_max_mps2 * cycle_s
+        vs = np.clip(vs, previous.vs_mps - dvz, previous.vs_mps + dvz)
+        dv = env.long_accel_max_mps2 * cycle_s
+        tas = np.clip(tas, previous.tas_mps - dv, previous.tas_mps + dv)
+    vs = np.clip(vs, env.vs_min_mps, env.vs_max_mps)
     tas_min, tas_max = env.tas_limits(state.pos_m[:, 2])
-    tas = np.clip(speed + dv, tas_min, tas_max)
+    tas = np.clip(tas, tas_min, tas_max)
     return Setpoints(bank_rad=bank, vs_mps=vs, tas_mps=tas)

@@ -22,9 +22,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from acas_fdm.aircraft import load_type
-from acas_fdm.dynamics.base import Dynamics, FleetState, InitialState
+from acas_fdm.dynamics.base import Dynamics, FleetState, InitialState, Setpoints
 from acas_fdm.geo import LocalFrame
-from acas_fdm.guidance import EnvelopeArrays, setpoints
+from acas_fdm.guidance import EnvelopeArrays, GuidanceParams, setpoints
 from acas_fdm.io.reports import EVENT_COLUMNS, EXTRA_COLUMNS, ReportWriter, fmt
 from acas_fdm.logic.resolve import Traffic, commands
 from acas_fdm.logic.sliding import MODE_NAMES
@@ -180,6 +180,10 @@ def run(
                 writer = ReportWriter(out_dir, extra_cols)
             prev_vel = state.vel_mps.copy()
             prev_pos = state.pos_m.copy()
+            sp_prev: Setpoints | None = None
+            guidance = GuidanceParams(
+                vs_lead_s=params.att_vs_time_constant_s, speed_lead_s=params.att_time_constant_s
+            )
             for k in range(n_cycles + 1):
                 t = k * dt
                 acc = (state.vel_mps - prev_vel) / dt if k > 0 else np.zeros((n, 3))
@@ -195,7 +199,8 @@ def run(
                     address=address,
                 )
                 accel, avo = commands(traffic, plan, params, env.avoid_accel_max_mps2)
-                sp = setpoints(accel, state, env, dt)
+                sp = setpoints(accel, state, env, dt, previous=sp_prev, params=guidance)
+                sp_prev = sp
                 closed = monitor.update(t, state.pos_m, avo.pairs)
                 # Statistics.
                 max_bank = np.maximum(max_bank, np.abs(state.bank_rad))

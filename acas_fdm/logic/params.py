@@ -108,6 +108,7 @@ class LogicParams:
     # While an intruder threatens, the attractive force does not drive the aircraft
     # vertically towards it (no saw-tooth between level-off and the planned climb).
     hold_level_when_threatened: bool = True
+    hold_level_band_m: float = 2000.0 * 0.3048  # only threats closer than this vertically
     # Attractive force (the paper's "autopilot"), never given by the paper.
     # A point attractor at a polygon's centre turns the roundabout into an orbit (the
     # ring trap); LEG follows the planned line and passes the centre abeam.

@@ -140,7 +140,10 @@ def commands(
         plan.leg_start_m,
     )
     avo = avoidance(traffic, params, u_max_mps2)
-    if params.att_accel_avoiding_mps2 < params.att_accel_max_mps2:
+    if (
+        params.att_accel_avoiding_mps2 < params.att_accel_max_mps2
+        and params.resolver is not Resolver.NONE
+    ):
         threat = np.where(avo.pair_force.any(axis=-1), avo.potential.u, 0.0).max(axis=1)
         level = np.clip(threat / u_max_mps2, 0.0, 1.0)
         cap = params.att_accel_max_mps2 - level * (
@@ -148,9 +151,10 @@ def commands(
         )
         norm = np.linalg.norm(att, axis=-1)
         att = att * np.where(norm > cap, cap / np.where(norm > 0.0, norm, 1.0), 1.0)[:, None]
-    if params.hold_level_when_threatened:
+    if params.hold_level_when_threatened and params.resolver is not Resolver.NONE:
         dz = avo.pairs.r[..., 2]  # z_j - z_i
-        toward = (avo.potential.active & (dz * att[:, None, 2] > 0.0)).any(axis=1)
+        near = np.abs(dz) < params.hold_level_band_m
+        toward = ((avo.mode != MODE_NONE) & near & (dz * att[:, None, 2] > 0.0)).any(axis=1)
         toward &= traffic.cooperative
         hold = -traffic.vel_mps[:, 2] / params.att_vs_time_constant_s
         # The vertical-speed demand towards the threat is clamped to level flight.
