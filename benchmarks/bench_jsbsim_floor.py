@@ -53,11 +53,17 @@ def convergence(types: list[str]) -> list[InitialState]:
 
 def bare_floor(types: list[str], seconds: float) -> float:
     """Wall seconds to load, trim and step the stock JSBSim models for ``seconds``."""
+    return bare_floor_times(types, seconds)[0]
+
+
+def bare_floor_times(types: list[str], seconds: float) -> tuple[float, float]:
+    """(wall, CPU of this process) seconds of :func:`bare_floor`."""
     import jsbsim
 
     quiet_logger()
     frame = LocalFrame(45.0, 5.0)
     t0 = time.perf_counter()
+    c0 = time.process_time()
     starts = convergence(types)
     lat, lon, _ = frame.to_geodetic(np.array([s.pos_m for s in starts]))
     fdms = []
@@ -84,7 +90,7 @@ def bare_floor(types: list[str], seconds: float) -> float:
         run = fdm.run
         for _ in range(n_steps):
             run()
-    return time.perf_counter() - t0
+    return time.perf_counter() - t0, time.process_time() - c0
 
 
 def dynamics_run(
@@ -98,7 +104,15 @@ def dynamics_run_split(
     types: list[str], seconds: float, cycle_s: float = 10.0, workers: int = 1
 ) -> tuple[float, float]:
     """(total, stepping only) wall seconds of :func:`dynamics_run`."""
+    return dynamics_run_times(types, seconds, cycle_s, workers)[:2]
+
+
+def dynamics_run_times(
+    types: list[str], seconds: float, cycle_s: float = 10.0, workers: int = 1
+) -> tuple[float, float, float]:
+    """(total wall, stepping wall, total CPU of this process) seconds of :func:`dynamics_run`."""
     t0 = time.perf_counter()
+    c0 = time.process_time()
     starts = convergence(types)
     dyn = JSBSimDynamics(LocalFrame(45.0, 5.0), workers=workers, rate_hz=RATE_HZ)
     try:
@@ -113,7 +127,7 @@ def dynamics_run_split(
         t2 = time.perf_counter()
     finally:
         dyn.close()
-    return time.perf_counter() - t0, t2 - t1
+    return time.perf_counter() - t0, t2 - t1, time.process_time() - c0
 
 
 def fleet(n: int) -> list[str]:
@@ -129,16 +143,20 @@ def main() -> int:
     parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
     types = fleet(args.aircraft)
-    floor, dyn = [], []
+    floor: list[tuple[float, float]] = []
+    dyn: list[tuple[float, float]] = []
     for _ in range(args.repeats):
-        floor.append(bare_floor(types, args.seconds))
-        dyn.append(dynamics_run(types, args.seconds, args.cycle_s))
-    f, d = statistics.median(floor), statistics.median(dyn)
+        floor.append(bare_floor_times(types, args.seconds))
+        wall, _, cpu = dynamics_run_times(types, args.seconds, args.cycle_s)
+        dyn.append((wall, cpu))
+    f = [statistics.median(x[k] for x in floor) for k in (0, 1)]
+    d = [statistics.median(x[k] for x in dyn) for k in (0, 1)]
     print(f"{args.aircraft} aircraft, {args.seconds:g} simulated s, cycle {args.cycle_s:g} s,")
-    print(f"median of {args.repeats} repeats (wall s)")
-    print(f"{'bare JSBSim floor':<24}{f:8.3f}")
-    print(f"{'JSBSimDynamics':<24}{d:8.3f}")
-    print(f"{'ratio':<24}{d / f:8.3f}")
+    print(f"median of {args.repeats} repeats, seconds (CPU: this process only)")
+    print(f"{'':<24}{'wall':>8}{'cpu':>8}")
+    print(f"{'bare JSBSim floor':<24}{f[0]:8.3f}{f[1]:8.3f}")
+    print(f"{'JSBSimDynamics':<24}{d[0]:8.3f}{d[1]:8.3f}")
+    print(f"{'ratio':<24}{d[0] / f[0]:8.3f}{d[1] / f[1]:8.3f}")
     return 0
 
 
