@@ -105,7 +105,10 @@ def test_sliding_force_is_tangent_with_norm_u(traffic: Traffic) -> None:
     avo = avoidance(traffic, params, np.full(len(traffic.pos_m), 1e6))
     f = avo.pair_force
     n = avo.potential.normal
-    active = avo.potential.active & traffic.cooperative[:, None] & (avo.pairs.q <= 0.0)
+    active = avo.potential.active & traffic.cooperative[:, None] & avo.pair_force.any(axis=-1)
+    # The only threatened pairs without a force are the diverging ones.
+    silent = avo.potential.active & traffic.cooperative[:, None] & ~avo.pair_force.any(axis=-1)
+    assert np.all(avo.pairs.q[silent] > 0.0)
     dots = np.einsum("ijk,ijk->ij", f, n)
     assert np.all(np.abs(dots[active]) <= 1e-9 * (1 + avo.potential.u[active]))
     norms = np.linalg.norm(f, axis=-1)
@@ -120,7 +123,7 @@ def test_repulsive_blend_tilts_away_from_the_intruder(traffic: Traffic, blend: f
     params = replace(PARAMS, repulsive_blend_rad=blend, adaptive_blend_rad=0.0)
     avo = avoidance(traffic, params, np.full(len(traffic.pos_m), 1e6))
     active = avo.potential.active & traffic.cooperative[:, None] & (avo.mode != 3)
-    active &= avo.pairs.q <= 0.0  # diverging pairs exert no force (ignore_diverging)
+    active &= avo.pair_force.any(axis=-1)  # diverging pairs exert none (ignore_diverging)
     f = avo.pair_force
     n = avo.potential.normal.copy()
     n[..., 2] = 0.0  # the blend flees horizontally

@@ -9,7 +9,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from acas_fdm.logic.attractive import attractive_force
-from acas_fdm.logic.field import PairParameters, Potential, pair_parameters, potential
+from acas_fdm.logic.field import (
+    PairParameters,
+    Potential,
+    pair_parameters,
+    potential,
+    scale_vector,
+)
 from acas_fdm.logic.params import LevelOff, LogicParams, Resolver, Saturation
 from acas_fdm.logic.sliding import MODE_LEVEL_OFF, MODE_NONE, MODE_REPULSIVE, sliding_directions
 
@@ -70,7 +76,10 @@ def avoidance(traffic: Traffic, params: LogicParams, u_max_mps2: F64) -> Avoidan
     pot = potential(pp, params, vel, eta_scale, u_max_mps2, visible)
     avoiding = pot.active & traffic.cooperative[:, None]
     if params.ignore_diverging:
-        avoiding &= pp.q <= 0.0
+        # Diverging beyond rounding: q > guard * d * |D w| (a tangent pair at closest
+        # approach, q ~ 0, is still avoided).
+        dw = np.sqrt(np.einsum("ijk,ijk->ij", pp.w * scale_vector(params), pp.w))
+        avoiding &= pp.q <= params.grad_guard * pp.d * dw
     if params.resolver is Resolver.NONE:
         unit = np.zeros((n, n, 3))
         mode = np.full((n, n), MODE_NONE, dtype=np.int64)
