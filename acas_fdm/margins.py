@@ -26,7 +26,10 @@ from acas_fdm.units import FT, KT
 LOOPS = ("roll", "vertical-speed", "autothrottle")
 # Actuator input (plant input index) at which each loop is broken.
 LOOP_INPUT = {"roll": 1, "vertical-speed": 2, "autothrottle": 0}
-ENGINE_LAG_S = 1.0  # first-order lag from throttle command to thrust (assumed, not measured)
+# First-order lag from throttle command to thrust. The JSBSim turbines follow a 5 % throttle
+# step within one model step at FL300 M0.76 (measured on all five types); the analysis keeps
+# a 1 s lag anyway, a conservative stand-in for real engine spool-up.
+ENGINE_LAG_S = 1.0
 FTS_TO_KT = 0.3048 / KT
 OMEGA_RAD_S = np.logspace(-3.0, 2.5, 6000)
 
