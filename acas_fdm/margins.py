@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from dataclasses import dataclass
 
 import numpy as np
@@ -239,7 +240,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from acas_fdm.dynamics.jsbsim_model import autopilot_gains
 
-    gains = autopilot_gains(args.type)
+    try:
+        gains = autopilot_gains(args.type)
+    except DynamicsError as exc:
+        print(f"acas-fdm autopilot-margins: {exc}", file=sys.stderr)
+        return 2
     print(f"autopilot loop margins, {args.type} (loop at a time, other loops closed;")
     print("gm_low_db: gain decrease to instability of a conditionally stable loop)")
     print(
@@ -252,7 +257,7 @@ def run(args: argparse.Namespace) -> int:
             try:
                 plant = linearise(args.type, alt_ft, mach)
             except DynamicsError as exc:
-                print(f"{alt_ft:8.0f} {mach:5.2f} {exc}")
+                print(f"acas-fdm autopilot-margins: {exc}", file=sys.stderr)
                 return 1
             stable = closed_loop_stable(plant, gains)
             for m in loop_margins(plant, gains):
