@@ -140,8 +140,11 @@ def sliding_directions(
     vz = vel_mps[:, 2]
     dz = r[..., 2]  # z_j - z_i
     thr = params.vs_threshold_mps
-    toward_own = (vz[:, None] * dz > 0.0) & (np.abs(vz)[:, None] > thr)
-    toward_oth = (vz[None, :] * (-dz) > 0.0) & (np.abs(vz)[None, :] > thr)
+    # Within a metre of the other's level counts as towards it (crossing through it),
+    # so that rounding of the altitudes never flips the rule.
+    level = np.abs(dz) <= 1.0
+    toward_own = ((vz[:, None] * dz > 0.0) | level) & (np.abs(vz)[:, None] > thr)
+    toward_oth = ((vz[None, :] * (-dz) > 0.0) | level) & (np.abs(vz)[None, :] > thr)
     szv = sv[:, 2]
     s_own = _sign(np.broadcast_to(szv[:, None], (n, n)))
     s_oth = _sign(np.broadcast_to(szv[None, :], (n, n)))
