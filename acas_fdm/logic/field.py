@@ -200,13 +200,16 @@ def potential(
     u = np.minimum(u_raw, u_max_mps2[:, None])
     grads_p = parameter_gradients(pp, params, vel_mps)
     g_p = np.take_along_axis(grads_p, dom[..., None, None], axis=-2)[..., 0, :]
+    # Where a guarded denominator still overflowed, fall back on the distance gradient.
+    g_p = np.where(np.isfinite(g_p).all(axis=-1, keepdims=True), g_p, grads_p[..., DIST, :])
     # dU/dp < 0 everywhere in the reaction volume: grad U points along -grad p.
     p = np.take_along_axis(stacked(pp), dom[..., None], axis=-1)[..., 0]
     p0 = minima(params)[dom]
     eta = etas(params)[dom] * eta_scale
     with np.errstate(divide="ignore", invalid="ignore"):
         du_dp = np.where(p > p0, -eta * p0 / (p - p0) ** 2, np.nan)
-    grad = du_dp[..., None] * g_p
-    norm = np.linalg.norm(g_p, axis=-1, keepdims=True)
-    normal = np.where(norm > 0.0, -g_p / np.where(norm > 0.0, norm, 1.0), 0.0)
+    with np.errstate(all="ignore"):
+        grad = du_dp[..., None] * g_p
+        norm = np.linalg.norm(g_p, axis=-1, keepdims=True)
+        normal = np.where(norm > 0.0, -g_p / np.where(norm > 0.0, norm, 1.0), 0.0)
     return Potential(u=u, u_raw=u_raw, dominant=dom, grad=grad, normal=normal, active=u > 0.0)
