@@ -163,7 +163,9 @@ def commands(
     if params.hold_level_when_threatened and params.resolver is not Resolver.NONE:
         dz = avo.pairs.r[..., 2]  # z_j - z_i
         near = np.abs(dz) < params.hold_level_band_m
-        toward = ((avo.mode != MODE_NONE) & near & (dz * att[:, None, 2] > 0.0)).any(axis=1)
+        vz = traffic.vel_mps[:, 2]
+        moving = (dz * att[:, None, 2] > 0.0) | (dz * vz[:, None] > 0.0)
+        toward = ((avo.mode != MODE_NONE) & near & moving).any(axis=1)
         toward &= traffic.cooperative
         hold = -traffic.vel_mps[:, 2] / params.att_vs_time_constant_s
         # The vertical-speed demand towards the threat is clamped to level flight.
