@@ -109,6 +109,9 @@ class LogicParams:
     # vertically towards it (no saw-tooth between level-off and the planned climb).
     hold_level_when_threatened: bool = True
     hold_level_band_m: float = 2000.0 * 0.3048  # only threats closer than this vertically
+    # ... and not closer than this: holding within the vertical minimum of a threat would
+    # keep the pair co-altitude; better to go on through its level.
+    hold_level_floor_m: float = 0.0
     # Attractive force (the paper's "autopilot"), never given by the paper.
     # A point attractor at a polygon's centre turns the roundabout into an orbit (the
     # ring trap); LEG follows the planned line and passes the centre abeam.

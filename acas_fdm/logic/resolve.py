@@ -162,7 +162,7 @@ def commands(
         att = att * np.where(norm > cap, cap / np.where(norm > 0.0, norm, 1.0), 1.0)[:, None]
     if params.hold_level_when_threatened and params.resolver is not Resolver.NONE:
         dz = avo.pairs.r[..., 2]  # z_j - z_i
-        near = np.abs(dz) < params.hold_level_band_m
+        near = (np.abs(dz) < params.hold_level_band_m) & (np.abs(dz) >= params.hold_level_floor_m)
         vz = traffic.vel_mps[:, 2]
         moving = (dz * att[:, None, 2] > 0.0) | (dz * vz[:, None] > 0.0)
         toward = ((avo.mode != MODE_NONE) & near & moving).any(axis=1)
