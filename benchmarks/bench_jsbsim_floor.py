@@ -16,6 +16,8 @@ import math
 import os
 import statistics
 import time
+from pathlib import Path
+from typing import Any
 
 os.environ.setdefault("JSBSIM_DEBUG", "0")
 
@@ -107,10 +109,28 @@ def dynamics_run_split(
     return dynamics_run_times(types, seconds, cycle_s, workers)[:2]
 
 
+def proc_cpu_s(pid: int) -> float:
+    """User + system CPU seconds of a process so far (Linux /proc; 0 elsewhere)."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except OSError:
+        return 0.0
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 def dynamics_run_times(
     types: list[str], seconds: float, cycle_s: float = 10.0, workers: int = 1
 ) -> tuple[float, float, float]:
     """(total wall, stepping wall, total CPU of this process) seconds of :func:`dynamics_run`."""
+    d = dynamics_run_detail(types, seconds, cycle_s, workers)
+    return d["total_s"], d["stepping_s"], d["cpu_s"]
+
+
+def dynamics_run_detail(
+    types: list[str], seconds: float, cycle_s: float = 10.0, workers: int = 1
+) -> dict[str, Any]:
+    """Wall seconds (``total_s``, ``stepping_s``), CPU seconds of this process (``cpu_s``,
+    ``stepping_cpu_s``) and of each worker while stepping (``worker_stepping_cpu_s``)."""
     t0 = time.perf_counter()
     c0 = time.process_time()
     starts = convergence(types)
@@ -119,15 +139,25 @@ def dynamics_run_times(
         state = dyn.reset(starts, [load_type(t).envelope for t in types])
         tas = np.array([s.tas_mps for s in starts])
         t1 = time.perf_counter()
+        w0 = [proc_cpu_s(p) for p in dyn.worker_pids]
+        c1 = time.process_time()
         for k in range(round(seconds / cycle_s)):
             # Something to do each cycle: a gentle weave, the setpoints change every cycle.
             bank = np.full(len(types), math.radians(10.0) * math.sin(0.1 * k))
             vs = np.where(state.pos_m[:, 2] < 30000.0 * FT, 2.0, -2.0)
             state = dyn.step(Setpoints(bank_rad=bank, vs_mps=vs, tas_mps=tas), cycle_s)
         t2 = time.perf_counter()
+        c2 = time.process_time()
+        w_cpu = [proc_cpu_s(p) - c for p, c in zip(dyn.worker_pids, w0, strict=True)]
     finally:
         dyn.close()
-    return time.perf_counter() - t0, t2 - t1, time.process_time() - c0
+    return {
+        "total_s": time.perf_counter() - t0,
+        "stepping_s": t2 - t1,
+        "cpu_s": time.process_time() - c0,
+        "stepping_cpu_s": c2 - c1,
+        "worker_stepping_cpu_s": w_cpu,
+    }
 
 
 def fleet(n: int) -> list[str]:

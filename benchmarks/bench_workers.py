@@ -9,10 +9,11 @@ import argparse
 import statistics
 import sys
 from pathlib import Path
+from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from bench_jsbsim_floor import dynamics_run_split, fleet
+from bench_jsbsim_floor import dynamics_run_detail, fleet
 
 
 def main() -> int:
@@ -26,16 +27,30 @@ def main() -> int:
     types = fleet(args.aircraft)
     one, many = [], []
     for _ in range(args.repeats):
-        one.append(dynamics_run_split(types, args.seconds, args.cycle_s, workers=1))
-        many.append(dynamics_run_split(types, args.seconds, args.cycle_s, workers=args.workers))
-    a = [statistics.median(x[k] for x in one) for k in (0, 1)]
-    b = [statistics.median(x[k] for x in many) for k in (0, 1)]
+        one.append(dynamics_run_detail(types, args.seconds, args.cycle_s, workers=1))
+        many.append(dynamics_run_detail(types, args.seconds, args.cycle_s, args.workers))
+
+    def med(runs: list[dict[str, Any]], key: str) -> float:
+        return statistics.median(r[key] for r in runs)
+
+    a = [med(one, "total_s"), med(one, "stepping_s")]
+    b = [med(many, "total_s"), med(many, "stepping_s")]
     print(f"{args.aircraft} aircraft, {args.seconds:g} simulated s, cycle {args.cycle_s:g} s,")
     print(f"median of {args.repeats} repeats, wall s (total includes start-up and trim)")
     print(f"{'':<16}{'total':>8}{'stepping':>10}{'sim s/wall s':>14}")
     for name, x in (("workers=1", a), (f"workers={args.workers}", b)):
         print(f"{name:<16}{x[0]:8.3f}{x[1]:10.3f}{args.seconds / x[0]:14.1f}")
     print(f"{'speed-up':<16}{a[0] / b[0]:8.3f}{a[1] / b[1]:10.3f}")
+    # On a loaded machine the wall clock says little; CPU seconds do not depend on the load:
+    # one process's stepping CPU over the busiest worker's is the stepping speed-up on idle
+    # cores (the main process only waits while the workers step).
+    one_cpu = med(one, "stepping_cpu_s")
+    busiest = statistics.median(max(r["worker_stepping_cpu_s"]) for r in many)
+    total_w = statistics.median(sum(r["worker_stepping_cpu_s"]) for r in many)
+    print(
+        f"stepping CPU: one process {one_cpu:.3f} s; workers {total_w:.3f} s in all,"
+        f" busiest {busiest:.3f} s -> speed-up on idle cores {one_cpu / busiest:.2f}"
+    )
     return 0
 
 

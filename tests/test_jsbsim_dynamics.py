@@ -237,7 +237,7 @@ def test_no_listening_socket_in_workers() -> None:
     initial = [start(i, "737", 30000.0 + 1000.0 * i, 0.76) for i in range(4)]
     with jm.JSBSimDynamics(FRAME, workers=2) as dyn:
         fly(dyn, initial, [10.0, 0.0, -5.0, 0.0], [0.0, 500.0, 0.0, -500.0], 5.0, 1.0)
-        pids = [str(p.pid) for p in dyn._pool._procs]
+        pids = [str(pid) for pid in dyn.worker_pids]
         assert len(pids) == 2
         inodes = _socket_inodes().union(*(_socket_inodes(pid) for pid in pids))
         assert _listening(inodes) == []

@@ -693,6 +693,11 @@ class JSBSimDynamics:
             raise DynamicsError("step() after close()")
         return raw_to_state(raw, self.frame)
 
+    @property
+    def worker_pids(self) -> list[int]:
+        """Process ids of the worker processes (empty with ``workers=1``)."""
+        return [] if self._pool is None else list(self._pool.pids)
+
     def close(self) -> None:
         self._ready = False
         if self._local is not None:

@@ -78,6 +78,10 @@ class WorkerPool:
             self._procs.append(proc)
         self._slices: list[slice] = []
 
+    @property
+    def pids(self) -> list[int]:
+        return [int(p.pid) for p in self._procs]
+
     def _gather(self, used: int) -> F64:
         parts: list[F64] = []
         errors: list[str] = []
