@@ -459,7 +459,9 @@ def run_sweep(
         raise InputError(None, "--workers", f"expected an integer >= 1, got {n_workers}")
 
     bar = Progress(
-        f"{spec.name}: {len(tasks) - len(todo)} done before," if finished else spec.name,
+        f"{spec.name} ({len(tasks) - len(todo)} runs done before)"
+        if len(todo) < len(tasks)
+        else spec.name,
         len(todo),
         sys.stderr if progress else None,
     )

@@ -33,20 +33,28 @@ def small_grid() -> dict[str, Any]:
     }
 
 
-def timed_sweep(spec_doc: dict[str, Any] | Path, workers: int) -> tuple[float, int]:
-    """Wall time (s) and run count of one fresh sweep."""
+def _cpu_s() -> float:
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
+
+
+def timed_sweep(spec_doc: dict[str, Any] | Path, workers: int) -> tuple[float, float, int]:
+    """Wall time (s), CPU time (s, this process and its reaped workers) and run count of one
+    fresh sweep."""
     if isinstance(spec_doc, Path):
         spec = load_sweep(spec_doc)
     else:
         spec = parse_sweep(spec_doc, ROOT / "scenarios" / "bench.toml")
     with tempfile.TemporaryDirectory() as tmp:
+        cpu0_s = _cpu_s()
         t0_s = time.perf_counter()
         runs = run_sweep(spec, out_dir=tmp, workers=workers, progress=False, plot=False)
         wall_s = time.perf_counter() - t0_s
+        cpu_s = _cpu_s() - cpu0_s
     failed = int((runs["status"] != "ok").sum())
     if failed:
         print(f"  warning: {failed} failed runs")
-    return wall_s, len(runs)
+    return wall_s, cpu_s, len(runs)
 
 
 def main() -> None:
@@ -55,27 +63,36 @@ def main() -> None:
     parser.add_argument("--workers", type=int, nargs="+", default=[1, 2])
     parser.add_argument("--skip-full", action="store_true", help="skip the full Figure 11 grid")
     args = parser.parse_args()
-    print(f"cpu_count = {os.cpu_count()}")
-    medians: dict[int, float] = {}
+    print(f"cpu_count = {os.cpu_count()}, load average {os.getloadavg()[0]:.2f} at start")
+    medians: dict[int, tuple[float, float]] = {}
     runs = 0
     for workers in args.workers:
-        times = []
+        walls, cpus = [], []
         for _ in range(args.repeats):
-            wall_s, runs = timed_sweep(small_grid(), workers)
-            times.append(wall_s)
-        medians[workers] = statistics.median(times)
-    base = medians[args.workers[0]]
+            wall_s, cpu_s, runs = timed_sweep(small_grid(), workers)
+            walls.append(wall_s)
+            cpus.append(cpu_s)
+        medians[workers] = (statistics.median(walls), statistics.median(cpus))
+    base = medians[args.workers[0]][0]
     print(f"small grid: {runs} point-mass runs, median of {args.repeats}")
-    print(f"{'workers':>8} {'wall_s':>8} {'runs/s':>8} {'speed-up':>9}")
-    for workers, wall_s in medians.items():
-        print(f"{workers:>8} {wall_s:>8.2f} {runs / wall_s:>8.2f} {base / wall_s:>9.2f}")
+    print(
+        f"{'workers':>8} {'wall_s':>8} {'runs/s':>8} {'speed-up':>9} "
+        f"{'cpu_s/run':>10} {'cpu/wall':>9}"
+    )
+    for workers, (wall_s, cpu_s) in medians.items():
+        print(
+            f"{workers:>8} {wall_s:>8.2f} {runs / wall_s:>8.2f} {base / wall_s:>9.2f} "
+            f"{cpu_s / runs:>10.3f} {cpu_s / wall_s:>9.2f}"
+        )
+    print("(cpu/wall below the worker count: the cores were busy with something else)")
     if not args.skip_full:
         workers = max(args.workers)
-        wall_s, n = timed_sweep(ROOT / "scenarios" / "figure11.toml", workers)
+        wall_s, cpu_s, n = timed_sweep(ROOT / "scenarios" / "figure11.toml", workers)
         goal = "met" if wall_s < 60.0 else "not met"
         print(
-            f"full figure11 grid: {n} runs, {workers} workers: {wall_s:.1f} s "
-            f"({n / wall_s:.1f} runs/s; goal 60 s {goal})"
+            f"full figure11 grid: {n} runs, {workers} workers: {wall_s:.1f} s wall, "
+            f"{cpu_s:.0f} s CPU ({cpu_s / n:.3f} s/run); goal 60 s {goal}; "
+            f"load average {os.getloadavg()[0]:.2f} at the end"
         )
 
 
