@@ -11,15 +11,18 @@
     acas/vs-cmd-fps       commanded vertical speed (rate of altitude)
     acas/tas-cmd-kts      commanded true airspeed
   Engagement and start values, written by Python:
-    acas/ap-engage        0 (during trim): every integrator below is held at zero and the
-                          throttles keep the trim's value; 1: the loops fly the aircraft
+    acas/ap-engage        0 (during trim): the throttles keep the trim's value;
+                          1: the autothrottle flies them
+    acas/ap-integrator-trigger  -1 (during trim): every integrator below is held at zero;
+                          0: they integrate
     acas/vs-trim-fps      vertical speed at engagement (start of the vertical-speed reference)
     acas/throttle-trim-norm  trimmed throttle (the autothrottle adds to it)
 
   Bank reference: the command through a rate limiter at the type's roll rate.
   Vertical-speed reference: a rate-limited first-order prefilter, an integrator fed by
   clip(k (command - reference), +-a), a = a fraction of the type's vertical-acceleration
-  limit, so the climb or descent starts and stops within it.
+  limit, so the climb or descent starts and stops within it. Python keeps the command
+  within the type's vertical-speed limits.
 
   Loops (signs: positive aileron rolls right, positive elevator pitches nose down):
     aileron  = ff_phi phi_ref + kp_phi (phi_ref - phi) - kd_p p   -> fcs/roll-trim-cmd-norm
@@ -37,20 +40,14 @@
 <system name="acas-autopilot">
 
   <property value="0">acas/ap-engage</property>
+  <property value="-1">acas/ap-integrator-trigger</property>
   <property value="0">acas/bank-cmd-rad</property>
   <property value="0">acas/vs-cmd-fps</property>
   <property value="0">acas/tas-cmd-kts</property>
   <property value="0">acas/vs-trim-fps</property>
   <property value="0">acas/throttle-trim-norm</property>
-  <!-- prefilter output, read one frame later by its own error summer -->
-  <property value="0">acas/ap/vs-ref-fps</property>
 
   <channel name="acas-references">
-    <!-- -1 while disengaged: every integrator is held at zero -->
-    <summer name="acas/ap/integrator-trigger">
-      <input>acas/ap-engage</input>
-      <bias>-1.0</bias>
-    </summer>
     <actuator name="acas/ap/bank-ref-rad">
       <input>acas/bank-cmd-rad</input>
       <rate_limit>${roll_rate_rad_s}</rate_limit>
@@ -61,8 +58,11 @@
         <product>
           <value>${prefilter_gain_per_s}</value>
           <difference>
-            <property>acas/vs-cmd-fps</property>
-            <property>acas/ap/vs-ref-fps</property>
+            <difference>
+              <property>acas/vs-cmd-fps</property>
+              <property>acas/vs-trim-fps</property>
+            </difference>
+            <property>acas/ap/vs-ref-int-fps</property>
           </difference>
         </product>
       </function>
@@ -73,14 +73,8 @@
       <kp>0.0</kp>
       <ki>1.0</ki>
       <kd>0.0</kd>
-      <trigger>acas/ap/integrator-trigger</trigger>
+      <trigger>acas/ap-integrator-trigger</trigger>
     </pid>
-    <summer name="acas/ap/vs-ref-sum-fps">
-      <input>acas/vs-trim-fps</input>
-      <input>acas/ap/vs-ref-int-fps</input>
-      <clipto><min>${vs_min_fps}</min><max>${vs_max_fps}</max></clipto>
-      <output>acas/ap/vs-ref-fps</output>
-    </summer>
   </channel>
 
   <channel name="acas-roll">
@@ -107,8 +101,10 @@
   </channel>
 
   <channel name="acas-pitch">
+    <!-- e = vs_ref - hdot, vs_ref = vs_trim + its prefilter integral -->
     <summer name="acas/ap/vs-err-fps">
-      <input>acas/ap/vs-ref-fps</input>
+      <input>acas/vs-trim-fps</input>
+      <input>acas/ap/vs-ref-int-fps</input>
       <input>-velocities/h-dot-fps</input>
     </summer>
     <pid name="acas/ap/pitch-pi-norm">
@@ -116,7 +112,7 @@
       <kp>${vs_kp_norm_per_fps}</kp>
       <ki>${vs_ki_norm_per_ft}</ki>
       <kd>0.0</kd>
-      <trigger>acas/ap/integrator-trigger</trigger>
+      <trigger>acas/ap-integrator-trigger</trigger>
     </pid>
     <fcs_function name="acas/ap/elevator-cmd-norm">
       <function>
@@ -161,7 +157,7 @@
       <kp>${speed_kp_norm_per_kt}</kp>
       <ki>${speed_ki_norm_per_kt_s}</ki>
       <kd>0.0</kd>
-      <trigger>acas/ap/integrator-trigger</trigger>
+      <trigger>acas/ap-integrator-trigger</trigger>
     </pid>
     <summer name="acas/ap/throttle-cmd-norm">
       <input>acas/throttle-trim-norm</input>

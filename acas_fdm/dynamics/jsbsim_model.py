@@ -79,6 +79,7 @@ GAIN_KEYS = (
 
 # Properties written by this module (checked against the catalogue after loading).
 P_ENGAGE = "acas/ap-engage"
+P_TRIGGER = "acas/ap-integrator-trigger"
 P_BANK_CMD = "acas/bank-cmd-rad"
 P_VS_CMD = "acas/vs-cmd-fps"
 P_TAS_CMD = "acas/tas-cmd-kts"
@@ -101,6 +102,7 @@ WRITTEN = (
     "fcs/rudder-cmd-norm",
     "fcs/elevator-cmd-norm",
     P_ENGAGE,
+    P_TRIGGER,
     P_BANK_CMD,
     P_VS_CMD,
     P_TAS_CMD,
@@ -241,8 +243,6 @@ def render_autopilot(gains: dict[str, float], envelope: Envelope, n_engines: int
         tas_err_max_kts=_fmt(TAS_ERR_MAX_KT),
         bank_limit_rad=_fmt(envelope.bank_limit_rad),
         roll_rate_rad_s=_fmt(envelope.roll_rate_rad_s),
-        vs_min_fps=_fmt(envelope.vs_min_mps / FPS),
-        vs_max_fps=_fmt(envelope.vs_max_mps / FPS),
         vert_accel_max_fps2=_fmt(VS_REF_ACCEL_FRACTION * envelope.vert_accel_max_mps2 / FPS),
         throttle_outputs="\n".join(
             f"      <output>fcs/throttle-cmd-norm[{i}]</output>" for i in range(n_engines)
@@ -447,6 +447,7 @@ class JSBSimAircraft:
 
         s = self.start
         self._set_ap(P_ENGAGE, 0.0)
+        self._set_ap(P_TRIGGER, -1.0)
         alt_ft = s.alt_m / FT
         self._run_ic(alt_ft)
         # ic/h-sl-ft is above the local sea-level radius; the frame uses geodetic altitude.
@@ -478,6 +479,7 @@ class JSBSimAircraft:
         self._set_ap(P_VS_CMD, vs_fps)
         self._set_ap(P_BANK_CMD, 0.0)
         self._set_ap(P_ENGAGE, 1.0)
+        self._set_ap(P_TRIGGER, 0.0)
         return self.raw()
 
     def _check_trim(self) -> None:
@@ -518,7 +520,8 @@ class JSBSimAircraft:
             raise DynamicsError("setpoints need the autopilot: this aircraft has none")
         lo, hi = self.tas_limits_kt()
         self._bank.set_double_value(float(bank_rad))
-        self._vs.set_double_value(float(vs_mps) / FPS)
+        env = self.envelope
+        self._vs.set_double_value(min(max(float(vs_mps), env.vs_min_mps), env.vs_max_mps) / FPS)
         self._tas.set_double_value(min(max(float(tas_mps) / KT, lo), hi))
         run = self.fdm.run
         for _ in range(n_steps):
