@@ -3,8 +3,9 @@
 At a trimmed flight condition ``jsbsim.FGLinearization`` gives the aircraft's A, B, C, D
 (states Vt, alpha, theta, q, beta, phi, p, psi, r, lat, lon, alt; inputs throttle, aileron,
 elevator, rudder). The controller of ``autopilot/acas_autopilot.xml`` is rebuilt here from the
-type's gains with the same laws and signs, plus one model step of transport delay on every
-channel and a first-order engine lag on the throttle (the linearisation has no engine states).
+type's gains with the same laws and signs, plus the sampling delay of every channel (one model
+step and half the channel's execrate period) and a first-order engine lag on the throttle
+(the linearisation has no engine states).
 
 Each loop is broken in turn at its actuator input, *with the other loops closed*
 (loop-at-a-time margins), and its gain and phase margins are read from the frequency response.
@@ -22,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from acas_fdm.dynamics.base import F64, DynamicsError
+from acas_fdm.dynamics.jsbsim_model import EXECRATE_ATTITUDE, EXECRATE_SPEED
 from acas_fdm.units import FT, KT
 
 LOOPS = ("roll", "vertical-speed", "autothrottle")
@@ -124,8 +126,12 @@ def controller_response(gains: dict[str, float], s: complex, rate_hz: float) -> 
     k[2, 2] = g["vs_kp_norm_per_fps"] + g["vs_ki_norm_per_ft"] / s
     k[2, 3] = g["pitch_kd_norm_per_rad_per_s"]
     k[0, 4] = -(g["speed_kp_norm_per_kt"] + g["speed_ki_norm_per_kt_s"] / s)
-    delay = np.exp(-s / rate_hz)
-    k *= delay
+    # One model step (the systems read the previous step's state) plus the zero-order hold of
+    # the channel's execrate, half a sample on average.
+    delay_att_s = (1.0 + 0.5 * EXECRATE_ATTITUDE) / rate_hz
+    delay_speed_s = (1.0 + 0.5 * EXECRATE_SPEED) / rate_hz
+    k[1:] *= np.exp(-s * delay_att_s)
+    k[0] *= np.exp(-s * delay_speed_s)
     k[0] /= ENGINE_LAG_S * s + 1.0
     return k
 

@@ -47,7 +47,7 @@
   <property value="0">acas/vs-trim-fps</property>
   <property value="0">acas/throttle-trim-norm</property>
 
-  <channel name="acas-references">
+  <channel name="acas-references" execrate="${execrate_attitude}">
     <actuator name="acas/ap/bank-ref-rad">
       <input>acas/bank-cmd-rad</input>
       <rate_limit>${roll_rate_rad_s}</rate_limit>
@@ -77,7 +77,7 @@
     </pid>
   </channel>
 
-  <channel name="acas-roll">
+  <channel name="acas-roll" execrate="${execrate_attitude}">
     <fcs_function name="acas/ap/aileron-cmd-norm">
       <function>
         <sum>
@@ -100,7 +100,7 @@
     </fcs_function>
   </channel>
 
-  <channel name="acas-pitch">
+  <channel name="acas-pitch" execrate="${execrate_attitude}">
     <!-- e = vs_ref - hdot, vs_ref = vs_trim + its prefilter integral -->
     <summer name="acas/ap/vs-err-fps">
       <input>acas/vs-trim-fps</input>
@@ -146,7 +146,7 @@
     </fcs_function>
   </channel>
 
-  <channel name="acas-autothrottle">
+  <channel name="acas-autothrottle" execrate="${execrate_speed}">
     <summer name="acas/ap/tas-err-kts">
       <input>acas/tas-cmd-kts</input>
       <input>-velocities/vtrue-kts</input>

@@ -63,6 +63,13 @@ VS_REF_ACCEL_FRACTION = 0.8
 # thrust change (the guidance rate-limits the speed target within the envelope).
 TAS_ERR_MAX_KT = 5.0
 
+# The autopilot channels run every EXECRATE_* model steps (JSBSim's channel execrate): the
+# attitude loops at 60 Hz, the autothrottle at 30 Hz. Each component costs about 50 ns per
+# run; the loops' crossovers (< 5 rad/s) do not notice the extra sample delay (margins.py
+# includes it).
+EXECRATE_ATTITUDE = 2
+EXECRATE_SPEED = 4
+
 # Autopilot gains every [autopilot] table must give (unit in the name, see the template).
 GAIN_KEYS = (
     "roll_ff_norm_per_rad",
@@ -241,6 +248,8 @@ def render_autopilot(gains: dict[str, float], envelope: Envelope, n_engines: int
             gains["roll_ff_norm_per_rad"] + gains["roll_kp_norm_per_rad"]
         ),
         tas_err_max_kts=_fmt(TAS_ERR_MAX_KT),
+        execrate_attitude=str(EXECRATE_ATTITUDE),
+        execrate_speed=str(EXECRATE_SPEED),
         bank_limit_rad=_fmt(envelope.bank_limit_rad),
         roll_rate_rad_s=_fmt(envelope.roll_rate_rad_s),
         vert_accel_max_fps2=_fmt(VS_REF_ACCEL_FRACTION * envelope.vert_accel_max_mps2 / FPS),
