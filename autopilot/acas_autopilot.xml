@@ -1,6 +1,6 @@
 <?xml version="1.0"?>
 <!--
-  acas-fdm autopilot: the inner loops, run by JSBSim itself at the model rate (120 Hz).
+  acas-fdm autopilot: the inner loops, run by JSBSim itself inside every model step.
 
   This file is a template (Python string.Template): acas_fdm/dynamics/jsbsim_model.py fills
   every $${...} from the type's aircraft_configs/<type>.toml ([autopilot] gains, [envelope]
@@ -20,7 +20,7 @@
 
   Bank reference: the command through a rate limiter at the type's roll rate.
   Vertical-speed reference: a rate-limited first-order prefilter, an integrator fed by
-  clip(k (command - reference), +-a), a = a fraction of the type's vertical-acceleration
+  clip(k (command - reference), +-a), a = 0.8 of the type's vertical-acceleration
   limit, so the climb or descent starts and stops within it. Python keeps the command
   within the type's vertical-speed limits.
 
@@ -35,7 +35,9 @@
   roll and pitch outputs (summed with those by every model's FCS) need no switch: the trim
   simply trims the aircraft with its autopilot. The models' own yaw dampers coordinate the
   turns (sideslip stays below 1.5 deg).
-  The component count is kept small on purpose: each costs about 50 ns per model step.
+  The component count is kept small on purpose (each costs about 50 ns per run), and the
+  channels run at a fraction of the model rate (execrate: attitude loops 60 Hz, autothrottle
+  30 Hz; EXECRATE_* in jsbsim_model.py). Integrators and rate limits use the channel's step.
 -->
 <system name="acas-autopilot">
 
