@@ -44,18 +44,16 @@ class PointMassDynamics:
     def step(self, setpoints: Setpoints, cycle_s: float) -> FleetState:
         n_sub = max(1, round(cycle_s / self.substep_s))
         dt = cycle_s / n_sub
+        # Per-substep limits, computed once per cycle (np.clip is slow on small arrays).
+        dp, dv, dz = self.roll_rate * dt, self.long_acc * dt, self.vert_acc * dt
+        bank_sp, tas_sp, vs_sp = setpoints.bank_rad, setpoints.tas_mps, setpoints.vs_mps
+        mx, mn = np.maximum, np.minimum
         for _ in range(n_sub):
-            self.bank += np.clip(
-                setpoints.bank_rad - self.bank, -self.roll_rate * dt, self.roll_rate * dt
-            )
-            self.speed += np.clip(
-                setpoints.tas_mps - self.speed, -self.long_acc * dt, self.long_acc * dt
-            )
+            self.bank = self.bank + mx(mn(bank_sp - self.bank, dp), -dp)
+            self.speed = self.speed + mx(mn(tas_sp - self.speed, dv), -dv)
             vz_old = self.vz
-            self.vz = vz_old + np.clip(
-                setpoints.vs_mps - vz_old, -self.vert_acc * dt, self.vert_acc * dt
-            )
-            turn = G0 * np.tan(self.bank) / np.maximum(self.speed, 1.0)
+            self.vz = vz_old + mx(mn(vs_sp - vz_old, dz), -dz)
+            turn = G0 * np.tan(self.bank) / mx(self.speed, 1.0)
             mid = self.heading + 0.5 * turn * dt
             self.pos[:, 0] += self.speed * np.sin(mid) * dt
             self.pos[:, 1] += self.speed * np.cos(mid) * dt
