@@ -45,20 +45,46 @@ class PointMassDynamics:
         n_sub = max(1, round(cycle_s / self.substep_s))
         dt = cycle_s / n_sub
         # Per-substep limits, computed once per cycle (np.clip is slow on small arrays).
-        dp, dv, dz = self.roll_rate * dt, self.long_acc * dt, self.vert_acc * dt
-        bank_sp, tas_sp, vs_sp = setpoints.bank_rad, setpoints.tas_mps, setpoints.vs_mps
+        # Bank, speed and vertical speed move together as the rows of one (3, N) array
+        # (element-wise the same arithmetic as three separate arrays).
+        lim = np.stack([self.roll_rate * dt, self.long_acc * dt, self.vert_acc * dt])
+        neg_lim = -lim
+        sp = np.stack([setpoints.bank_rad, setpoints.tas_mps, setpoints.vs_mps])
+        bsv = np.stack([self.bank, self.speed, self.vz])
+        bank, speed, vz = bsv  # views of the rows
+        step = np.empty_like(bsv)
+        vz_old = np.empty_like(vz)
+        turn = np.empty_like(vz)
+        mid = np.empty_like(vz)
+        trig = np.empty((2, len(vz)))
+        pos_t = self.pos[:, :2].T  # (2, N) view
+        half_dt = 0.5 * dt  # 0.5 * turn * dt == turn * (0.5 * dt) exactly (power of 2)
+        two_pi = 2.0 * np.pi
         mx, mn = np.maximum, np.minimum
         for _ in range(n_sub):
-            self.bank = self.bank + mx(mn(bank_sp - self.bank, dp), -dp)
-            self.speed = self.speed + mx(mn(tas_sp - self.speed, dv), -dv)
-            vz_old = self.vz
-            self.vz = vz_old + mx(mn(vs_sp - vz_old, dz), -dz)
-            turn = G0 * np.tan(self.bank) / mx(self.speed, 1.0)
-            mid = self.heading + 0.5 * turn * dt
-            self.pos[:, 0] += self.speed * np.sin(mid) * dt
-            self.pos[:, 1] += self.speed * np.cos(mid) * dt
-            self.pos[:, 2] += 0.5 * (vz_old + self.vz) * dt
-            self.heading = np.mod(self.heading + turn * dt, 2.0 * np.pi)
+            vz_old[:] = vz
+            np.subtract(sp, bsv, out=step)
+            mn(step, lim, out=step)
+            mx(step, neg_lim, out=step)
+            bsv += step
+            np.tan(bank, out=turn)
+            turn *= G0
+            turn /= mx(speed, 1.0)
+            np.multiply(turn, half_dt, out=mid)
+            mid += self.heading
+            np.sin(mid, out=trig[0])
+            np.cos(mid, out=trig[1])
+            trig *= speed
+            trig *= dt
+            pos_t += trig
+            vz_old += vz
+            vz_old *= 0.5
+            vz_old *= dt
+            self.pos[:, 2] += vz_old
+            turn *= dt
+            turn += self.heading
+            np.mod(turn, two_pi, out=self.heading)
+        self.bank, self.speed, self.vz = bank.copy(), speed.copy(), vz.copy()
         return self.state()
 
     def state(self) -> FleetState:
