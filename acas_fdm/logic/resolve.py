@@ -80,6 +80,7 @@ def avoidance(traffic: Traffic, params: LogicParams, u_max_mps2: F64) -> Avoidan
         # approach, q ~ 0, is still avoided).
         dw = np.sqrt(np.einsum("ijk,ijk->ij", pp.w * scale_vector(params), pp.w))
         avoiding &= pp.q <= params.grad_guard * pp.d * dw
+    level_speed = np.zeros((n, n))
     if params.resolver is Resolver.NONE:
         unit = np.zeros((n, n, 3))
         mode = np.full((n, n), MODE_NONE, dtype=np.int64)
@@ -90,7 +91,7 @@ def avoidance(traffic: Traffic, params: LogicParams, u_max_mps2: F64) -> Avoidan
         dirs = sliding_directions(
             pot.normal, pp.r, vel, traffic.acc_mps2, traffic.cooperative, traffic.address, params
         )
-        unit, mode = dirs.unit, dirs.mode
+        unit, mode, level_speed = dirs.unit, dirs.mode, dirs.level_speed_mps
         if params.repulsive_blend_rad != 0.0 or params.adaptive_blend_rad != 0.0:
             # Flee along the horizontal part of -grad U, in the horizontal modes only.
             flee = -pot.normal.copy()
@@ -114,10 +115,9 @@ def avoidance(traffic: Traffic, params: LogicParams, u_max_mps2: F64) -> Avoidan
         # Cap per cycle: a level-off force never exceeds what cancels the vertical
         # speed being levelled off within the vertical time constant (shared data:
         # both aircraft of a pair compute the same cap).
-        vz = vel[:, 2]
-        rel = np.abs(vz[:, None] - vz[None, :])
-        fastest = np.maximum(np.abs(vz)[:, None], np.abs(vz)[None, :])
-        cap = np.maximum(rel, fastest) / params.att_vs_time_constant_s
+        # The climber's vertical speed only: the aircraft that receives the opposite
+        # force never feeds its own induced motion back into the cap.
+        cap = level_speed / params.att_vs_time_constant_s
         magnitude = np.where(mode == MODE_LEVEL_OFF, np.minimum(pot.u, cap), pot.u)
     if params.saturation is Saturation.URGENCY:
         raw = np.minimum(pot.u_raw, params.raw_cap_factor * u_max_mps2[:, None])

@@ -48,6 +48,9 @@ _EPS = 1e-9
 class Directions:
     unit: F64  # (N, N, 3) unit force direction for own aircraft i due to intruder j
     mode: I64  # (N, N) MODE_* of each pair
+    # (N, N) the vertical speed a level-off cancels: the climber's own, or the relative
+    # one when both climb/descend towards each other (same value for (i, j) and (j, i)).
+    level_speed_mps: F64
 
 
 def _sign(x: F64) -> F64:
@@ -167,6 +170,12 @@ def sliding_directions(
     vertical_ok = (v_coef != 0.0) & (pez_norm > 1e-6)
     vertical = v_coef[..., None] * pez_hat
 
+    avz = np.abs(vz)
+    level_speed = np.where(
+        toward_own & toward_oth,
+        np.abs(vz[:, None] - vz[None, :]),
+        np.where(toward_own, avz[:, None], np.where(toward_oth, avz[None, :], 0.0)),
+    )
     unit = np.where(vertical_ok[..., None], vertical, horizontal)
     mode = np.where(vertical_ok, MODE_LEVEL_OFF, np.where(tie, MODE_TIE, MODE_HORIZONTAL))
-    return Directions(unit=unit, mode=mode.astype(np.int64))
+    return Directions(unit=unit, mode=mode.astype(np.int64), level_speed_mps=level_speed)
