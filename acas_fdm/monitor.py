@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from acas_fdm.logic.field import PairParameters, protection
+from acas_fdm.logic.field import PairParameters
 from acas_fdm.logic.params import LogicParams
 from acas_fdm.units import FT
 
@@ -25,28 +25,36 @@ NMAC_V_M = 100.0 * FT
 KINDS = ("los", "protection", "nmac")
 
 
-def min_horizontal_while_vertical(r0: F64, r1: F64, v_limit_m: float) -> tuple[F64, F64]:
+def min_horizontal_while_vertical(r0: F64, r1: F64, v_limit_m: float | F64) -> tuple[F64, F64]:
     """For relative positions moving linearly from ``r0`` to ``r1`` (M, 3): the minimum
     horizontal distance over the part of the segment where |dz| < v_limit (inf where it
-    never is), and the fraction of the segment where it occurs."""
-    dz0, dz1 = r0[:, 2], r1[:, 2]
-    ddz = dz1 - dz0
+    never is), and the fraction of the segment where it occurs. ``v_limit_m`` is a
+    scalar or one limit per row (M,)."""
+    dz0 = r0[:, 2]
+    ddz = r1[:, 2] - dz0
     with np.errstate(divide="ignore", invalid="ignore"):
         ta = (-v_limit_m - dz0) / ddz
         tb = (v_limit_m - dz0) / ddz
-    lo = np.where(ddz != 0.0, np.minimum(ta, tb), np.where(np.abs(dz0) < v_limit_m, 0.0, np.inf))
-    hi = np.where(ddz != 0.0, np.maximum(ta, tb), np.where(np.abs(dz0) < v_limit_m, 1.0, -np.inf))
-    lo = np.clip(lo, 0.0, 1.0)
-    hi = np.clip(hi, 0.0, 1.0)
+    moving = ddz != 0.0
+    within0 = np.abs(dz0) < v_limit_m
+    lo = np.where(moving, np.minimum(ta, tb), np.where(within0, 0.0, np.inf))
+    hi = np.where(moving, np.maximum(ta, tb), np.where(within0, 1.0, -np.inf))
+    # clip to [0, 1] (np.clip is slow on small arrays; same values, NaN included)
+    lo = np.minimum(np.maximum(lo, 0.0), 1.0)
+    hi = np.minimum(np.maximum(hi, 0.0), 1.0)
     ok = (lo < hi) | ((lo == hi) & (np.abs(dz0 + lo * ddz) < v_limit_m))
-    h0, dh = r0[:, :2], r1[:, :2] - r0[:, :2]
+    h0x, h0y = r0[:, 0], r0[:, 1]
+    dhx, dhy = r1[:, 0] - h0x, r1[:, 1] - h0y
+    dh = np.stack([dhx, dhy], axis=-1)
     a = np.einsum("ij,ij->i", dh, dh)
-    b = np.einsum("ij,ij->i", h0, dh)
+    b = np.einsum("ij,ij->i", r0[:, :2], dh)
     with np.errstate(divide="ignore", invalid="ignore"):
         t_star = np.where(a > 0.0, -b / a, 0.0)
-    t = np.clip(t_star, lo, hi)
+    t = np.minimum(np.maximum(t_star, lo), hi)
     t = np.where(np.isfinite(t), t, 0.0)
-    hmin = np.linalg.norm(h0 + t[:, None] * dh, axis=-1)
+    hx = h0x + t * dhx
+    hy = h0y + t * dhy
+    hmin = np.sqrt(hx * hx + hy * hy)
     return np.where(ok, hmin, np.inf), t
 
 
@@ -91,7 +99,8 @@ class SeparationMonitor:
         self.min_v_time_s = np.full(m, np.nan)
         self.min_dist_m = np.full(m, np.inf)
         self.min_dist_time_s = np.full(m, np.nan)
-        self._prev_pos: F64 | None = None
+        self._prev_r: F64 | None = None  # the relative positions r1 of the last update
+        self._limits: F64 | None = None
         self._prev_t = 0.0
 
     @property
@@ -110,16 +119,27 @@ class SeparationMonitor:
         """Feed one cycle's state; returns the events that closed at this cycle."""
         iu, ju = self.iu, self.ju
         r1 = pos_m[ju] - pos_m[iu]
-        r0 = r1 if self._prev_pos is None else self._prev_pos[ju] - self._prev_pos[iu]
-        t_prev = self._prev_t if self._prev_pos is not None else time_s
+        r0 = r1 if self._prev_r is None else self._prev_r
+        t_prev = self._prev_t if self._prev_r is not None else time_s
         p = self.params
-        los_h, t_los = min_horizontal_while_vertical(r0, r1, p.v0_m)
-        nmac_h, t_nmac = min_horizontal_while_vertical(r0, r1, NMAC_V_M)
-        h1 = np.linalg.norm(r1[:, :2], axis=-1)
-        v1 = np.abs(r1[:, 2])
-        dist = np.linalg.norm(r1, axis=-1)
-        v_los = np.abs(r0[:, 2] + t_los * (r1[:, 2] - r0[:, 2]))
-        v_nmac = np.abs(r0[:, 2] + t_nmac * (r1[:, 2] - r0[:, 2]))
+        m = len(iu)
+        # LoS (v0) and NMAC (100 ft) in one call: the pairs twice, one limit per row.
+        if self._limits is None or len(self._limits) != 2 * m:
+            self._limits = np.concatenate([np.full(m, p.v0_m), np.full(m, NMAC_V_M)])
+        both_h, both_t = min_horizontal_while_vertical(
+            np.concatenate([r0, r0]), np.concatenate([r1, r1]), self._limits
+        )
+        los_h, nmac_h = both_h[:m], both_h[m:]
+        t_los = both_t[:m]
+        x1, y1, z1 = r1[:, 0], r1[:, 1], r1[:, 2]
+        hh1 = x1 * x1 + y1 * y1
+        h1 = np.sqrt(hh1)
+        v1 = np.abs(z1)
+        dist = np.sqrt(hh1 + z1 * z1)
+        z0 = r0[:, 2]
+        dz = z1 - z0
+        v_both = np.abs(np.concatenate([z0, z0]) + both_t * np.concatenate([dz, dz]))
+        v_los, v_nmac = v_both[:m], v_both[m:]
 
         better = los_h < self.min_h_m
         self.min_h_m = np.where(better, los_h, self.min_h_m)
@@ -131,7 +151,8 @@ class SeparationMonitor:
         self.min_dist_m = np.where(better, dist, self.min_dist_m)
         self.min_dist_time_s = np.where(better, time_s, self.min_dist_time_s)
 
-        prot: B = np.asarray(protection(pp, p).any(axis=-1))[iu, ju]
+        # Inside a protection volume (p < p0 for tau, s or d), at the pairs i < j only.
+        prot = (pp.tau[iu, ju] < p.tau0_s) | (pp.s[iu, ju] < p.s0_s) | (pp.d[iu, ju] < p.h0_m)
         flags = {
             "los": (los_h < p.h0_m, los_h, v_los),
             "nmac": (nmac_h < NMAC_H_M, nmac_h, v_nmac),
@@ -156,7 +177,7 @@ class SeparationMonitor:
                 self.events.append(e)
                 closed.append(e)
             st.open = now.copy()
-        self._prev_pos = pos_m.copy()
+        self._prev_r = r1
         self._prev_t = time_s
         return closed
 
