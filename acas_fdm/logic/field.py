@@ -19,6 +19,7 @@ Readings (DESIGN.md section 2):
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import NDArray
@@ -52,6 +53,14 @@ class PairParameters:
     offdiag: B  # (N, N)
 
 
+@lru_cache(maxsize=64)
+def _offdiag(n: int) -> B:
+    """(N, N) True off the diagonal (cached: read-only, shared)."""
+    out = ~np.eye(n, dtype=bool)
+    out.flags.writeable = False
+    return out
+
+
 def scale_vector(params: LogicParams) -> F64:
     return np.array([1.0, 1.0, params.rho**2])
 
@@ -68,7 +77,7 @@ def pair_parameters(pos_m: F64, vel_mps: F64, params: LogicParams) -> PairParame
     q = np.einsum("ijk,ijk->ij", dr, w)
     p_own = np.einsum("ijk,ik->ij", dr, vel_mps)
     p_oth = np.einsum("ijk,jk->ij", dr, vel_mps)
-    offdiag = ~np.eye(n, dtype=bool)
+    offdiag = _offdiag(n)
     with np.errstate(all="ignore"):
         tau = np.where((q < 0.0) & offdiag, -d2 / q, np.inf)
         s_own = np.where((p_own > 0.0) & offdiag, d2 / p_own, np.inf)
@@ -115,10 +124,15 @@ def potential_terms(pp: PairParameters, params: LogicParams, eta_scale: F64) -> 
     volume, 0 beyond the threshold. ``eta_scale`` (N, N) multiplies eta per pair (the
     passive factor)."""
     p = stacked(pp)
-    p0 = minima(params)
+    return _potential_terms(p, p / minima(params), pp, params, eta_scale)
+
+
+def _potential_terms(
+    p: F64, x: F64, pp: PairParameters, params: LogicParams, eta_scale: F64
+) -> F64:
+    """:func:`potential_terms` given ``p = stacked(pp)`` and ``x = p / p0``."""
     k = params.ratio()
     eta = etas(params)[None, None, :] * eta_scale[..., None]
-    x = p / p0
     with np.errstate(divide="ignore", invalid="ignore"):
         if k > 1.0:
             raw = eta * (1.0 / (x - 1.0) - 1.0 / (k - 1.0))
@@ -142,7 +156,11 @@ class Potential:
 
 def dominant_term(terms: F64, pp: PairParameters, params: LogicParams) -> I64:
     """Index of the dominating term: the deepest inside protection, else the largest U."""
-    x = stacked(pp) / minima(params)
+    return _dominant_term(terms, stacked(pp) / minima(params))
+
+
+def _dominant_term(terms: F64, x: F64) -> I64:
+    """:func:`dominant_term` given ``x = p / p0``."""
     inside = x <= 1.0
     deepest = np.argmin(np.where(inside, x, np.inf), axis=-1)
     largest = np.argmax(np.where(inside, 0.0, terms), axis=-1)
@@ -162,6 +180,11 @@ def parameter_gradients(pp: PairParameters, params: LogicParams, vel_mps: F64) -
 
 
 def _parameter_gradients(pp: PairParameters, params: LogicParams, vel_mps: F64) -> F64:
+    return np.stack(_gradients(pp, params, vel_mps), axis=-2)
+
+
+def _gradients(pp: PairParameters, params: LogicParams, vel_mps: F64) -> tuple[F64, F64, F64]:
+    """Gradients of tau, s, d (each (N, N, 3)); errors ignored by the caller."""
     dvec = scale_vector(params)
     dr = pp.dr
     d2 = pp.d2[..., None]
@@ -171,8 +194,9 @@ def _parameter_gradients(pp: PairParameters, params: LogicParams, vel_mps: F64) 
     q = np.where(np.abs(pp.q) < guard, -guard, pp.q)
     q = np.where(q == 0.0, -1.0, q)[..., None]
     g_tau = (2.0 * dr * q - d2 * dw) / (q * q)
-    dv_own = np.broadcast_to(vel_mps[:, None, :] * dvec, dr.shape)
-    dv_oth = np.broadcast_to(vel_mps[None, :, :] * dvec, dr.shape)
+    dv = vel_mps * dvec
+    dv_own = dv[:, None, :]  # broadcast over j
+    dv_oth = dv[None, :, :]  # broadcast over i
     p_own = np.where(pp.p_own == 0.0, 1.0, pp.p_own)[..., None]
     p_oth = np.where(pp.p_oth == 0.0, -1.0, pp.p_oth)[..., None]
     g_s_own = -(2.0 * dr * p_own - d2 * dv_own) / (p_own * p_own)
@@ -180,7 +204,7 @@ def _parameter_gradients(pp: PairParameters, params: LogicParams, vel_mps: F64) 
     g_s = np.where(pp.s_own_active[..., None], g_s_own, g_s_oth)
     dsafe = np.where(pp.d == 0.0, 1.0, pp.d)[..., None]
     g_d = -dr / dsafe
-    return np.stack([g_tau, g_s, g_d], axis=-2)
+    return g_tau, g_s, g_d
 
 
 def potential(
@@ -193,23 +217,35 @@ def potential(
 ) -> Potential:
     """U_ij (saturated at own ``u_max_mps2`` (N,)) and the gradient of its dominating
     term. Invisible pairs (beyond the range) have U = 0."""
-    terms = potential_terms(pp, params, eta_scale)
-    dom = dominant_term(terms, pp, params)
-    u_raw = np.take_along_axis(terms, dom[..., None], axis=-1)[..., 0]
+    p_all = stacked(pp)
+    x = p_all / minima(params)
+    terms = _potential_terms(p_all, x, pp, params, eta_scale)
+    dom = _dominant_term(terms, x)
+    is_tau, is_s = (dom == TAU)[..., None], (dom == S)[..., None]
+    u_raw = _pick(is_tau, is_s, terms)
     u_raw = np.where(visible, u_raw, 0.0)
     u = np.minimum(u_raw, u_max_mps2[:, None])
-    grads_p = parameter_gradients(pp, params, vel_mps)
-    g_p = np.take_along_axis(grads_p, dom[..., None, None], axis=-2)[..., 0, :]
+    with np.errstate(all="ignore"):
+        g_tau, g_s, g_d = _gradients(pp, params, vel_mps)
+    g_p = np.where(is_tau, g_tau, np.where(is_s, g_s, g_d))
     # Where a guarded denominator still overflowed, fall back on the distance gradient.
-    g_p = np.where(np.isfinite(g_p).all(axis=-1, keepdims=True), g_p, grads_p[..., DIST, :])
+    g_p = np.where(np.isfinite(g_p).all(axis=-1, keepdims=True), g_p, g_d)
     # dU/dp < 0 everywhere in the reaction volume: grad U points along -grad p.
-    p = np.take_along_axis(stacked(pp), dom[..., None], axis=-1)[..., 0]
+    p = _pick(is_tau, is_s, p_all)
     p0 = minima(params)[dom]
     eta = etas(params)[dom] * eta_scale
     with np.errstate(divide="ignore", invalid="ignore"):
         du_dp = np.where(p > p0, -eta * p0 / (p - p0) ** 2, np.nan)
     with np.errstate(all="ignore"):
         grad = du_dp[..., None] * g_p
-        norm = np.linalg.norm(g_p, axis=-1, keepdims=True)
+        gx, gy, gz = g_p[..., 0], g_p[..., 1], g_p[..., 2]
+        norm = np.sqrt(gx * gx + gy * gy + gz * gz)[..., None]  # |g_p|
         normal = np.where(norm > 0.0, -g_p / np.where(norm > 0.0, norm, 1.0), 0.0)
     return Potential(u=u, u_raw=u_raw, dominant=dom, grad=grad, normal=normal, active=u > 0.0)
+
+
+def _pick(is_tau: B, is_s: B, values: F64) -> F64:
+    """(N, N) entry of ``values`` (N, N, 3) at the dominating term."""
+    return np.where(
+        is_tau[..., 0], values[..., TAU], np.where(is_s[..., 0], values[..., S], values[..., DIST])
+    )

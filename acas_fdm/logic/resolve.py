@@ -61,8 +61,14 @@ class Avoidance:
 def visibility(pos_m: F64, params: LogicParams) -> B:
     """Intruders within the detection range R (slant distance); never oneself."""
     r = pos_m[None, :, :] - pos_m[:, None, :]
-    dist = np.linalg.norm(r, axis=-1)
-    return (dist <= params.range_m) & ~np.eye(len(pos_m), dtype=bool)
+    return _visible(r, params, ~np.eye(len(pos_m), dtype=bool))
+
+
+def _visible(r: F64, params: LogicParams, offdiag: B) -> B:
+    """:func:`visibility` from the relative positions ``r`` (N, N, 3)."""
+    x, y, z = r[..., 0], r[..., 1], r[..., 2]
+    dist = np.sqrt(x * x + y * y + z * z)
+    return (dist <= params.range_m) & offdiag
 
 
 def avoidance(traffic: Traffic, params: LogicParams, u_max_mps2: F64) -> Avoidance:
@@ -70,7 +76,7 @@ def avoidance(traffic: Traffic, params: LogicParams, u_max_mps2: F64) -> Avoidan
     pos, vel = traffic.pos_m, traffic.vel_mps
     n = len(pos)
     pp = pair_parameters(pos, vel, params)
-    visible = visibility(pos, params)
+    visible = _visible(pp.r, params, pp.offdiag)
     eta_scale = np.where(traffic.cooperative[None, :], 1.0, params.passive_factor)
     eta_scale = np.broadcast_to(eta_scale, (n, n))
     pot = potential(pp, params, vel, eta_scale, u_max_mps2, visible)
@@ -81,6 +87,16 @@ def avoidance(traffic: Traffic, params: LogicParams, u_max_mps2: F64) -> Avoidan
         dw = np.sqrt(np.einsum("ijk,ijk->ij", pp.w * scale_vector(params), pp.w))
         avoiding &= pp.q <= params.grad_guard * pp.d * dw
     level_speed = np.zeros((n, n))
+    if not avoiding.any():
+        # Nobody avoids: every pair force is zero whatever its direction.
+        return Avoidance(
+            force=np.zeros((n, 3)),
+            pair_force=np.zeros((n, n, 3)),
+            mode=np.full((n, n), MODE_NONE, dtype=np.int64),
+            pairs=pp,
+            potential=pot,
+            visible=visible,
+        )
     if params.resolver is Resolver.NONE:
         unit = np.zeros((n, n, 3))
         mode = np.full((n, n), MODE_NONE, dtype=np.int64)
