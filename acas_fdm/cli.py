@@ -51,7 +51,7 @@ def _fly(args: argparse.Namespace) -> int:
     if args.plot:
         from acas_fdm.io.plots import plot_run
 
-        plot_run(out, scenario.logic.h0_m, scenario.logic.v0_m)
+        plot_run(out, scenario.logic.h0_m, scenario.logic.v0_m, f"{scenario.name} ({model.value})")
     if not args.quiet:
         from acas_fdm.io.summary import print_summary
 

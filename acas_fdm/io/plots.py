@@ -7,13 +7,14 @@ from pathlib import Path
 import numpy as np
 
 
-def plot_run(out_dir: Path, h0_m: float, v0_m: float) -> None:
+def plot_run(out_dir: Path, h0_m: float, v0_m: float, title: str | None = None) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import pandas as pd
 
+    name = title or out_dir.name
     traj = pd.read_csv(out_dir / "trajectory.csv")
     fig, ax = plt.subplots(figsize=(7, 7))
     for aid, g in traj.groupby("aircraft", sort=False):
@@ -22,7 +23,7 @@ def plot_run(out_dir: Path, h0_m: float, v0_m: float) -> None:
     ax.set_aspect("equal")
     ax.set_xlabel("east (NM)")
     ax.set_ylabel("north (NM)")
-    ax.set_title(f"Horizontal tracks: {out_dir.name}")
+    ax.set_title(f"Horizontal tracks: {name}")
     if traj["aircraft"].nunique() <= 16:
         ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
@@ -50,7 +51,7 @@ def plot_run(out_dir: Path, h0_m: float, v0_m: float) -> None:
     ax.set_ylim(0, max(4 * h0_nm, 1.0))
     ax.set_xlabel("time (s)")
     ax.set_ylabel("horizontal separation (NM)")
-    ax.set_title(f"Separation: {out_dir.name}")
+    ax.set_title(f"Separation: {name}")
     ax.legend(fontsize=7, ncol=2)
     ax.grid(alpha=0.3)
     fig.savefig(out_dir / "separation.png", dpi=110, bbox_inches="tight")
