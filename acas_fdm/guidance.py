@@ -47,10 +47,13 @@ class EnvelopeArrays:
         return cls(**{k: np.array([getattr(e, k) for e in envelopes]) for k in names})
 
     def tas_limits(self, alt_m: F64) -> tuple[F64, F64]:
-        tas_min = cas_to_tas(self.cas_min_mps, alt_m)
-        tas_max = np.minimum(
-            cas_to_tas(self.cas_max_mps, alt_m), self.mach_max * speed_of_sound(alt_m)
+        # Both CAS limits in one conversion (element-wise the same as two calls).
+        n = len(self.cas_min_mps)
+        both = cas_to_tas(
+            np.concatenate([self.cas_min_mps, self.cas_max_mps]), np.concatenate([alt_m, alt_m])
         )
+        tas_min = both[:n]
+        tas_max = np.minimum(both[n:], self.mach_max * speed_of_sound(alt_m))
         return tas_min, np.maximum(tas_max, tas_min)
 
 
@@ -89,15 +92,21 @@ def setpoints(
     a_long = np.einsum("ij,ij->i", a_h, track)
     bank_load = np.arccos(1.0 / np.maximum(env.max_load_factor, 1.0 + 1e-9))
     bank_max = np.minimum(env.bank_limit_rad, bank_load)
-    bank = np.clip(np.arctan(a_lat / G0), -bank_max, bank_max)
+    # _clip: np.clip is slow on small arrays.
+    bank = _clip(np.arctan(a_lat / G0), -bank_max, bank_max)
     vs = vel[:, 2] + accel_mps2[:, 2] * gp.vs_lead_s
     tas = speed + a_long * gp.speed_lead_s
     if previous is not None:
         dvz = env.vert_accel_max_mps2 * cycle_s
-        vs = np.clip(vs, previous.vs_mps - dvz, previous.vs_mps + dvz)
+        vs = _clip(vs, previous.vs_mps - dvz, previous.vs_mps + dvz)
         dv = env.long_accel_max_mps2 * cycle_s
-        tas = np.clip(tas, previous.tas_mps - dv, previous.tas_mps + dv)
-    vs = np.clip(vs, env.vs_min_mps, env.vs_max_mps)
+        tas = _clip(tas, previous.tas_mps - dv, previous.tas_mps + dv)
+    vs = _clip(vs, env.vs_min_mps, env.vs_max_mps)
     tas_min, tas_max = env.tas_limits(state.pos_m[:, 2])
-    tas = np.clip(tas, tas_min, tas_max)
+    tas = _clip(tas, tas_min, tas_max)
     return Setpoints(bank_rad=bank, vs_mps=vs, tas_mps=tas)
+
+
+def _clip(x: F64, lo: F64, hi: F64) -> F64:
+    """``np.clip(x, lo, hi)``: the same values, cheaper on small arrays."""
+    return np.minimum(np.maximum(x, lo), hi)

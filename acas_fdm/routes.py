@@ -107,6 +107,7 @@ class Routes:
 
     def advance_plan_altitude(self, cycle_s: float) -> None:
         """Fly the planned altitude profile alone (no avoidance) for one cycle."""
-        tgt = self.plan().target_m[:, 2]
+        # plan().target_m[:, 2] without the rest of the plan.
+        tgt = np.where(self.done, self.hold_alt, self.target()[:, 2])
         vz = desired_vertical_speed(tgt - self.alt_plan, self.planned_vs, self.params)
         self.alt_plan = self.alt_plan + vz * cycle_s

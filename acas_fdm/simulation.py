@@ -187,7 +187,9 @@ def run(
             for k in range(n_cycles + 1):
                 t = k * dt
                 acc = (state.vel_mps - prev_vel) / dt if k > 0 else np.zeros((n, 3))
-                step_len = np.linalg.norm(state.pos_m[:, :2] - prev_pos[:, :2], axis=-1)
+                dx = state.pos_m[:, 0] - prev_pos[:, 0]
+                dy = state.pos_m[:, 1] - prev_pos[:, 1]
+                step_len = np.sqrt(dx * dx + dy * dy)
                 flown += np.where(routes.done & ~np.isnan(routes.reached_time_s), 0.0, step_len)
                 flown += routes.update(t, state.pos_m)
                 plan = routes.plan()
@@ -204,13 +206,16 @@ def run(
                 closed = monitor.update(t, state.pos_m, avo.pairs)
                 # Statistics.
                 max_bank = np.maximum(max_bank, np.abs(state.bank_rad))
-                lf = state.extra.get("load_factor", 1.0 / np.cos(state.bank_rad))
+                lf = state.extra.get("load_factor")
+                if lf is None:
+                    lf = 1.0 / np.cos(state.bank_rad)
                 max_n = np.maximum(max_n, lf)
                 max_dn = np.maximum(max_dn, np.abs(lf - 1.0))
                 max_vs = np.maximum(max_vs, np.abs(state.vel_mps[:, 2]))
                 max_alt_dev = np.maximum(max_alt_dev, np.abs(state.pos_m[:, 2] - routes.alt_plan))
-                avoiding = np.linalg.norm(avo.force, axis=-1) > 0.0
                 if k < n_cycles:
+                    f = avo.force
+                    avoiding = f[:, 0] * f[:, 0] + f[:, 1] * f[:, 1] + f[:, 2] * f[:, 2] > 0.0
                     avoiding_s += np.where(avoiding, dt, 0.0)
                 if writer is not None:
                     writer.trajectory_rows(
