@@ -44,48 +44,64 @@ class PointMassDynamics:
     def step(self, setpoints: Setpoints, cycle_s: float) -> FleetState:
         n_sub = max(1, round(cycle_s / self.substep_s))
         dt = cycle_s / n_sub
-        # Per-substep limits, computed once per cycle (np.clip is slow on small arrays).
-        # Bank, speed and vertical speed move together as the rows of one (3, N) array
-        # (element-wise the same arithmetic as three separate arrays).
+        n = len(self.bank)
+        # 1. Bank, speed and vertical speed of every sub-step, rows of one (3, N) array
+        # (element-wise the same arithmetic as three arrays). They stop moving once at
+        # their setpoints: after the first all-zero step the values are a fixed point of
+        # the update (signed zeros included: x + 0 is never -0 there), the rest copies.
         lim = np.stack([self.roll_rate * dt, self.long_acc * dt, self.vert_acc * dt])
         neg_lim = -lim
         sp = np.stack([setpoints.bank_rad, setpoints.tas_mps, setpoints.vs_mps])
-        bsv = np.stack([self.bank, self.speed, self.vz])
-        bank, speed, vz = bsv  # views of the rows
-        step = np.empty_like(bsv)
-        vz_old = np.empty_like(vz)
-        turn = np.empty_like(vz)
-        mid = np.empty_like(vz)
-        trig = np.empty((2, len(vz)))
-        pos_t = self.pos[:, :2].T  # (2, N) view
-        half_dt = 0.5 * dt  # 0.5 * turn * dt == turn * (0.5 * dt) exactly (power of 2)
-        two_pi = 2.0 * np.pi
+        traj = np.empty((n_sub + 1, 3, n))  # [k]: at the start of sub-step k
+        traj[0] = (self.bank, self.speed, self.vz)
+        step = np.empty((3, n))
         mx, mn = np.maximum, np.minimum
-        for _ in range(n_sub):
-            vz_old[:] = vz
-            np.subtract(sp, bsv, out=step)
+        for k in range(n_sub):
+            np.subtract(sp, traj[k], out=step)
             mn(step, lim, out=step)
             mx(step, neg_lim, out=step)
-            bsv += step
-            np.tan(bank, out=turn)
-            turn *= G0
-            turn /= mx(speed, 1.0)
-            np.multiply(turn, half_dt, out=mid)
-            mid += self.heading
-            np.sin(mid, out=trig[0])
-            np.cos(mid, out=trig[1])
-            trig *= speed
-            trig *= dt
-            pos_t += trig
-            vz_old += vz
-            vz_old *= 0.5
-            vz_old *= dt
-            self.pos[:, 2] += vz_old
-            turn *= dt
-            turn += self.heading
-            np.mod(turn, two_pi, out=self.heading)
-        self.bank, self.speed, self.vz = bank.copy(), speed.copy(), vz.copy()
+            np.add(traj[k], step, out=traj[k + 1])
+            if not step.any():
+                traj[k + 2 :] = traj[k + 1]
+                break
+        bank, speed, vz = traj[1:, 0], traj[1:, 1], traj[1:, 2]  # (n_sub, N) each
+        # 2. Turn rates, headings (a running sum wrapped into [0, 2 pi)) and positions
+        # (running sums of the sub-step increments), all sub-steps at once.
+        turn = np.tan(bank)
+        turn *= G0
+        turn /= mx(speed, 1.0)
+        heading = self._headings(turn * dt)  # (n_sub + 1, N)
+        half_dt = 0.5 * dt  # 0.5 * x * dt == x * (0.5 * dt) exactly (power of 2)
+        mid = turn * half_dt
+        mid += heading[:-1]
+        inc = np.empty((n_sub + 1, 3, n))
+        inc[0] = self.pos.T
+        np.sin(mid, out=inc[1:, 0])
+        np.cos(mid, out=inc[1:, 1])
+        inc[1:, :2] *= speed[:, None, :]
+        inc[1:, :2] *= dt
+        np.add(traj[:-1, 2], vz, out=inc[1:, 2])
+        inc[1:, 2] *= half_dt
+        self.pos = np.add.accumulate(inc, axis=0)[-1].T.copy()
+        self.heading = heading[-1].copy()
+        self.bank, self.speed, self.vz = traj[-1].copy()
         return self.state()
+
+    def _headings(self, turn_dt: F64) -> F64:
+        """Headings at the start of every sub-step and at the end, ``h[k + 1] =
+        mod(h[k] + turn_dt[k], 2 pi)``: one running sum when it stays inside [0, 2 pi)
+        (where the wrap changes nothing), else sub-step by sub-step."""
+        two_pi = 2.0 * np.pi
+        h = np.empty((len(turn_dt) + 1, len(self.heading)))
+        h[0] = self.heading
+        h[1:] = turn_dt
+        np.add.accumulate(h, axis=0, out=h)
+        if not (np.signbit(h[1:]).any() or (h[1:] >= two_pi).any()):
+            return h
+        h[0] = self.heading
+        for k, t in enumerate(turn_dt):
+            np.mod(h[k] + t, two_pi, out=h[k + 1])
+        return h
 
     def state(self) -> FleetState:
         vel = np.stack(
