@@ -83,7 +83,7 @@ def setpoints(
     gp = params or GuidanceParams()
     vel = state.vel_mps
     vh = vel[:, :2]
-    speed = np.linalg.norm(vh, axis=-1)
+    speed = np.sqrt(vh[:, 0] * vh[:, 0] + vh[:, 1] * vh[:, 1])
     safe = np.where(speed > 1e-6, speed, 1.0)
     track = vh / safe[:, None]
     right = np.stack([track[:, 1], -track[:, 0]], axis=-1)

@@ -162,6 +162,8 @@ class SeparationMonitor:
         for kind in KINDS:
             now, mh, mv = flags[kind]
             st = self.kinds[kind]
+            if not now.any() and not st.open.any():
+                continue  # nothing open, nothing starts: no state changes
             starting = now & ~st.open
             st.count += int(starting.sum())
             st.start_s = np.where(starting, time_s, st.start_s)

@@ -68,9 +68,9 @@ class Routes:
                 return rest
             tgt = self.target()[:, :2]
             to_go = tgt - pos_m[:, :2]
-            dist = np.linalg.norm(to_go, axis=-1)
+            dist = np.sqrt(to_go[:, 0] * to_go[:, 0] + to_go[:, 1] * to_go[:, 1])
             leg = tgt - self.leg_start
-            leg_len = np.linalg.norm(leg, axis=-1)
+            leg_len = np.sqrt(leg[:, 0] * leg[:, 0] + leg[:, 1] * leg[:, 1])
             along = np.einsum("ij,ij->i", to_go, leg) / np.where(leg_len > 0, leg_len, 1.0)
             passed = (along <= 0.0) & (leg_len > 0)
             captured = active & ((dist <= self.capture_m) | passed)
@@ -93,7 +93,7 @@ class Routes:
         course (the aircraft flies on along its plan, not along its current track)."""
         tgt = self.target().copy()
         leg = tgt[:, :2] - self.leg_start
-        norm = np.linalg.norm(leg, axis=-1, keepdims=True)
+        norm = np.sqrt(leg[:, 0] * leg[:, 0] + leg[:, 1] * leg[:, 1])[:, None]
         ahead = tgt[:, :2] + leg / np.where(norm > 0, norm, 1.0) * 1.0e6
         tgt[:, :2] = np.where(self.done[:, None] & (norm > 0), ahead, tgt[:, :2])
         tgt[:, 2] = np.where(self.done, self.hold_alt, tgt[:, 2])

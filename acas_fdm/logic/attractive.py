@@ -39,9 +39,9 @@ def attractive_force(
     """(N, 3) attractive acceleration. ``target_m`` (N, 3) is the next waypoint (its
     altitude is the target altitude even when ``has_target`` is False)."""
     to_wp = target_m[:, :2] - pos_m[:, :2]
-    dist = np.linalg.norm(to_wp, axis=-1, keepdims=True)
+    dist = _norm2(to_wp)
     vh = vel_mps[:, :2]
-    vh_norm = np.linalg.norm(vh, axis=-1, keepdims=True)
+    vh_norm = _norm2(vh)
     track = np.where(vh_norm > 1e-6, vh / np.where(vh_norm > 1e-6, vh_norm, 1.0), 0.0)
     towards = np.where(dist > 1e-6, to_wp / np.where(dist > 1e-6, dist, 1.0), track)
     if params.attraction is Attraction.LEG and leg_start_m is not None:
@@ -52,9 +52,15 @@ def attractive_force(
     vz_des = desired_vertical_speed(target_m[:, 2] - pos_m[:, 2], planned_vs_mps, params)
     a_z = (vz_des - vel_mps[:, 2]) / params.att_vs_time_constant_s
     a = np.concatenate([a_h, a_z[:, None]], axis=-1)
-    norm = np.linalg.norm(a, axis=-1, keepdims=True)
+    norm = np.sqrt(a[:, 0] * a[:, 0] + a[:, 1] * a[:, 1] + a[:, 2] * a[:, 2])[:, None]  # |a|
     cap = params.att_accel_max_mps2
     return np.where(norm > cap, a * (cap / np.where(norm > 0.0, norm, 1.0)), a)
+
+
+def _norm2(v: F64) -> F64:
+    """(N, 1) norms of the rows of ``v`` (N, 2): ``np.linalg.norm(v, axis=-1,
+    keepdims=True)``, the same values, cheaper on small arrays."""
+    return np.sqrt(v[:, 0] * v[:, 0] + v[:, 1] * v[:, 1])[:, None]
 
 
 def _leg_direction(
