@@ -110,9 +110,10 @@ def avoidance(traffic: Traffic, params: LogicParams, u_max_mps2: F64) -> Avoidan
         unit, mode, level_speed = dirs.unit, dirs.mode, dirs.level_speed_mps
         if params.repulsive_blend_rad != 0.0 or params.adaptive_blend_rad != 0.0:
             # Flee along the horizontal part of -grad U, in the horizontal modes only.
-            flee = -pot.normal.copy()
+            flee = -pot.normal
             flee[..., 2] = 0.0
-            norm = np.linalg.norm(flee, axis=-1, keepdims=True)
+            fx, fy = flee[..., 0], flee[..., 1]
+            norm = np.sqrt(fx * fx + fy * fy + 0.0)[..., None]  # |flee| (z component 0)
             flee = np.where(norm > 1e-9, flee / np.where(norm > 1e-9, norm, 1.0), 0.0)
             angle = np.full((n, n), params.repulsive_blend_rad)
             if params.adaptive_blend_rad != 0.0:

@@ -57,8 +57,14 @@ def _sign(x: F64) -> F64:
     return np.sign(x).astype(float)
 
 
+def _norm(v: F64) -> F64:
+    """``np.linalg.norm(v, axis=-1)`` for 3-vectors: the same values, fewer calls."""
+    x, y, z = v[..., 0], v[..., 1], v[..., 2]
+    return np.sqrt(x * x + y * y + z * z)
+
+
 def _unit(v: F64) -> tuple[F64, F64]:
-    norm = np.linalg.norm(v, axis=-1)
+    norm = _norm(v)
     safe = np.where(norm > _EPS, norm, 1.0)[..., None]
     return v / safe, norm
 
@@ -96,10 +102,9 @@ def sliding_directions(
     intruder's equipage per aircraft."""
     n = normal.shape[0]
     ez = np.array([0.0, 0.0, 1.0])
-    coop = np.broadcast_to(cooperative[None, :], (n, n))
-    addr_i = np.broadcast_to(address[:, None], (n, n))
-    addr_j = np.broadcast_to(address[None, :], (n, n))
-    own_lower = addr_i < addr_j
+    # (1, N) and (N, 1) operands broadcast against the (N, N) pair arrays.
+    coop = cooperative[None, :]
+    own_lower = address[:, None] < address[None, :]
 
     # l = grad U x z: horizontal, in the tangent plane; right of the line of sight.
     l_raw = np.stack([normal[..., 1], -normal[..., 0], np.zeros((n, n))], axis=-1)
@@ -109,7 +114,7 @@ def sliding_directions(
     fallback = np.where(
         coop[..., None],
         np.where(own_lower[..., None], 1.0, -1.0) * np.array([1.0, 0.0, 0.0]),
-        np.broadcast_to(right[:, None, :], (n, n, 3)),
+        right[:, None, :],
     )
     l_hat = np.where((l_norm > 1e-9)[..., None], l_hat, fallback)
 
@@ -117,9 +122,9 @@ def sliding_directions(
     sv_h = sv.copy()
     sv_h[:, 2] = 0.0
     rel_h = sv_h[:, None, :] - sv_h[None, :, :]  # i minus j
-    hv = np.where(coop[..., None], rel_h, np.broadcast_to(sv_h[:, None, :], (n, n, 3)))
+    hv = np.where(coop[..., None], rel_h, sv_h[:, None, :])
     proj = np.einsum("ijk,ijk->ij", l_hat, hv)
-    hv_norm = np.linalg.norm(hv, axis=-1)
+    hv_norm = _norm(hv)
     tie = np.abs(proj) <= params.tie_tolerance * hv_norm
     tie |= hv_norm <= 1e-6
 
@@ -149,8 +154,8 @@ def sliding_directions(
     toward_own = ((vz[:, None] * dz > 0.0) | level) & (np.abs(vz)[:, None] > thr)
     toward_oth = ((vz[None, :] * (-dz) > 0.0) | level) & (np.abs(vz)[None, :] > thr)
     szv = sv[:, 2]
-    s_own = _sign(np.broadcast_to(szv[:, None], (n, n)))
-    s_oth = _sign(np.broadcast_to(szv[None, :], (n, n)))
+    s_own = _sign(szv)[:, None]
+    s_oth = _sign(szv)[None, :]
     s_rel = _sign(szv[:, None] - szv[None, :])
     if params.level_off is LevelOff.TANGENT:
         pez = ez - normal[..., 2:3] * normal
