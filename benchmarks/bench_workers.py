@@ -1,19 +1,88 @@
-"""JSBSimDynamics on one process vs worker processes: the speed-up of ``--workers``.
+"""JSBSimDynamics on one process vs ``workers`` processes: the speed-up of ``--workers``.
 
-python benchmarks/bench_workers.py --aircraft 16 --seconds 300 --repeats 3
+    python benchmarks/bench_workers.py --aircraft 16 --seconds 300 --repeats 5
+
+Runs alternate (1, N, N, 1, ...) so that a drifting load hits both alike. Printed side by
+side: medians of wall seconds (total = start-up + stepping) and CPU seconds of every process
+flying aircraft. The machine's other load is measured from ``/proc/stat`` during the runs
+(busy cores not ours). On a loaded machine the wall clock says little; the CPU columns give
+the speed-up on idle cores: one process's CPU over the busiest process's (``--workers N``
+runs N processes that fly aircraft: this one and N - 1 spawned ones).
 """
 
 from __future__ import annotations
 
 import argparse
+import math
+import os
 import statistics
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from bench_jsbsim_floor import dynamics_run_detail, fleet
+import numpy as np
+from bench_jsbsim_floor import RATE_HZ, convergence, fleet, proc_cpu_s
+
+from acas_fdm.aircraft import load_type
+from acas_fdm.dynamics import jsbsim_workers
+from acas_fdm.dynamics.base import Setpoints
+from acas_fdm.dynamics.jsbsim_model import JSBSimDynamics
+from acas_fdm.geo import LocalFrame
+from acas_fdm.units import FT
+
+
+def busy_jiffies() -> tuple[int, int]:
+    """(busy, all) CPU jiffies of the machine so far (Linux /proc/stat; zeros elsewhere)."""
+    try:
+        f = [int(x) for x in Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:]]
+    except OSError:
+        return 0, 0
+    idle = f[3] + (f[4] if len(f) > 4 else 0)
+    return sum(f[:8]) - idle, sum(f[:8])
+
+
+def run(types: list[str], seconds: float, cycle_s: float, workers: int) -> dict[str, Any]:
+    """One flight: wall and CPU seconds of start-up (pool, load, trim) and stepping."""
+    tick = os.sysconf("SC_CLK_TCK")
+    j0 = busy_jiffies()
+    t0 = time.perf_counter()
+    c0 = time.process_time()
+    starts = convergence(types)
+    dyn = JSBSimDynamics(LocalFrame(45.0, 5.0), workers=workers, rate_hz=RATE_HZ)
+    try:
+        state = dyn.reset(starts, [load_type(t).envelope for t in types])
+        tas = np.array([s.tas_mps for s in starts])
+        pids = dyn.spawned_pids
+        t1 = time.perf_counter()
+        c1 = time.process_time()
+        w1 = [proc_cpu_s(p) for p in pids]
+        for k in range(round(seconds / cycle_s)):
+            # Something to do each cycle: a gentle weave, the setpoints change every cycle.
+            bank = np.full(len(types), math.radians(10.0) * math.sin(0.1 * k))
+            vs = np.where(state.pos_m[:, 2] < 30000.0 * FT, 2.0, -2.0)
+            state = dyn.step(Setpoints(bank_rad=bank, vs_mps=vs, tas_mps=tas), cycle_s)
+        t2 = time.perf_counter()
+        c2 = time.process_time()
+        w2 = [proc_cpu_s(p) for p in pids]
+    finally:
+        dyn.close()
+    t3 = time.perf_counter()
+    j1 = busy_jiffies()
+    ours = (time.process_time() - c0) + sum(w2)  # the workers' CPU after w2 is negligible
+    wall = t3 - t0
+    other = ((j1[0] - j0[0]) / tick - ours) / wall if j1[1] > j0[1] else float("nan")
+    return {
+        "total_s": wall,
+        "startup_s": t1 - t0,
+        "stepping_s": t2 - t1,
+        "main_startup_cpu_s": c1 - c0,
+        "worker_startup_cpu_s": sum(w1),
+        "stepping_cpu_s": [c2 - c1] + [b - a for a, b in zip(w1, w2, strict=True)],
+        "other_cores": max(other, 0.0),
+    }
 
 
 def main() -> int:
@@ -22,34 +91,63 @@ def main() -> int:
     parser.add_argument("--seconds", type=float, default=300.0, help="simulated seconds")
     parser.add_argument("--cycle-s", type=float, default=10.0)
     parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument(
+        "--all-spawned",
+        action="store_true",
+        help="N spawned processes fly the aircraft, this one only waits (the old layout)",
+    )
     args = parser.parse_args()
+    if args.all_spawned:
+        jsbsim_workers.IN_PROCESS = False
     types = fleet(args.aircraft)
-    one, many = [], []
-    for _ in range(args.repeats):
-        one.append(dynamics_run_detail(types, args.seconds, args.cycle_s, workers=1))
-        many.append(dynamics_run_detail(types, args.seconds, args.cycle_s, args.workers))
+    runs: dict[int, list[dict[str, Any]]] = {1: [], args.workers: []}
+    load0 = os.getloadavg()
+    for r in range(args.repeats):
+        order = (1, args.workers) if r % 2 == 0 else (args.workers, 1)
+        for w in order:
+            runs[w].append(run(types, args.seconds, args.cycle_s, w))
+    load1 = os.getloadavg()
 
-    def med(runs: list[dict[str, Any]], key: str) -> float:
-        return statistics.median(r[key] for r in runs)
+    def med(w: int, key: str, f: Any = None) -> float:
+        return statistics.median(f(x[key]) if f else x[key] for x in runs[w])
 
-    a = [med(one, "total_s"), med(one, "stepping_s")]
-    b = [med(many, "total_s"), med(many, "stepping_s")]
+    rows = {}
+    for w in runs:
+        rows[w] = {
+            "total": med(w, "total_s"),
+            "startup": med(w, "startup_s"),
+            "stepping": med(w, "stepping_s"),
+            "cpu_all": med(w, "stepping_cpu_s", sum),
+            "cpu_max": med(w, "stepping_cpu_s", max),
+            "other": med(w, "other_cores"),
+        }
+    n = args.workers
+    layout = "all spawned" if args.all_spawned else f"this process + {n - 1} spawned"
     print(f"{args.aircraft} aircraft, {args.seconds:g} simulated s, cycle {args.cycle_s:g} s,")
-    print(f"median of {args.repeats} repeats, wall s (total includes start-up and trim)")
-    print(f"{'':<16}{'total':>8}{'stepping':>10}{'sim s/wall s':>14}")
-    for name, x in (("workers=1", a), (f"workers={args.workers}", b)):
-        print(f"{name:<16}{x[0]:8.3f}{x[1]:10.3f}{args.seconds / x[0]:14.1f}")
-    print(f"{'speed-up':<16}{a[0] / b[0]:8.3f}{a[1] / b[1]:10.3f}")
-    # On a loaded machine the wall clock says little; CPU seconds do not depend on the load:
-    # one process's stepping CPU over the busiest worker's is the stepping speed-up on idle
-    # cores (the main process only waits while the workers step).
-    one_cpu = med(one, "stepping_cpu_s")
-    busiest = statistics.median(max(r["worker_stepping_cpu_s"]) for r in many)
-    total_w = statistics.median(sum(r["worker_stepping_cpu_s"]) for r in many)
+    print(f"median of {args.repeats} alternating repeats; workers={n}: {layout}")
+    print(f"load average {load0[0]:.2f} before, {load1[0]:.2f} after (cores: {os.cpu_count()})")
+    print(f"{'':<26}{'workers=1':>12}{f'workers={n}':>12}{'speed-up':>10}")
+    a, b = rows[1], rows[n]
+    for label, key in (
+        ("wall total s", "total"),
+        ("wall start-up s", "startup"),
+        ("wall stepping s", "stepping"),
+        ("stepping CPU, all s", "cpu_all"),
+        ("stepping CPU, busiest s", "cpu_max"),
+    ):
+        ratio = a[key] / b[key] if key != "cpu_all" else float("nan")
+        tail = f"{ratio:10.3f}" if not math.isnan(ratio) else ""
+        print(f"{label:<26}{a[key]:12.3f}{b[key]:12.3f}{tail}")
+    print(f"{'other load, cores busy':<26}{a['other']:12.2f}{b['other']:12.2f}")
+    sim_a, sim_b = args.seconds / a["total"], args.seconds / b["total"]
+    print(f"{'sim s per wall s':<26}{sim_a:12.1f}{sim_b:12.1f}")
+    # On idle cores stepping takes about the busiest process's CPU; start-up as measured.
+    est = (a["startup"] + a["cpu_max"]) / (b["startup"] + b["cpu_max"])
     print(
-        f"stepping CPU: one process {one_cpu:.3f} s; workers {total_w:.3f} s in all,"
-        f" busiest {busiest:.3f} s -> speed-up on idle cores {one_cpu / busiest:.2f}"
+        f"mutual slowdown (CPU, all / one process) {b['cpu_all'] / a['cpu_all']:.3f};"
+        f" speed-up on idle cores: stepping {a['cpu_max'] / b['cpu_max']:.2f},"
+        f" total ~{est:.2f} (start-up wall + busiest stepping CPU)"
     )
     return 0
 

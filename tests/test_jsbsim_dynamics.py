@@ -343,3 +343,62 @@ def test_empty_fleet_and_step_before_reset(workers: int) -> None:
             dyn.step(sp, 1.0)
         assert dyn.reset([], []).n == 0
         assert dyn.step(sp, 1.0).pos_m.shape == (0, 3)
+
+
+def _weave(initial: list[InitialState], workers: int) -> list[FleetState]:
+    envs = [load_type(s.type_name).envelope for s in initial]
+    n = len(initial)
+    with jm.JSBSimDynamics(FRAME, workers=workers) as dyn:
+        seq = [dyn.reset(initial, envs)]
+        for k in range(3):
+            sp = Setpoints(
+                bank_rad=np.array([(-1) ** (i + k) * 15.0 * DEG for i in range(n)]),
+                vs_mps=np.array([(k - 1.0) * 600.0 * FPM] * n),
+                tas_mps=np.array([s.tas_mps + 5.0 * k for s in initial]),
+            )
+            seq.append(dyn.step(sp, 5.0))
+    return seq
+
+
+def _assert_same(a: FleetState, b: FleetState) -> None:
+    assert np.array_equal(a.pos_m, b.pos_m)
+    assert np.array_equal(a.vel_mps, b.vel_mps)
+    assert np.array_equal(a.bank_rad, b.bank_rad)
+    assert a.extra.keys() == b.extra.keys()
+    for key in a.extra:
+        assert np.array_equal(a.extra[key], b.extra[key]), key
+
+
+def test_assign_covers_the_fleet_balanced_by_cost() -> None:
+    from acas_fdm.dynamics.jsbsim_workers import assign, step_cost
+
+    types = [TYPES[i % len(TYPES)] for i in range(16)] + ["no-such-type"]
+    for parts in (1, 2, 3, 20):
+        shares = assign(types, parts)
+        assert len(shares) == parts
+        flat = np.sort(np.concatenate([s.index for s in shares]))
+        assert np.array_equal(flat, np.arange(len(types)))
+        for s in shares:
+            assert np.all(np.diff(s.index) > 0)
+            assert s.cost == pytest.approx(sum(step_cost(types[i]) for i in s.index))
+        costs = [s.cost for s in shares if s.index.size]
+        assert max(costs) - min(costs) <= max(step_cost(t) for t in types) + 1e-12
+    first, again = assign(types, 2), assign(types, 2)
+    assert all(np.array_equal(a.index, b.index) for a, b in zip(first, again, strict=True))
+
+
+def test_more_workers_and_empty_shares_give_identical_states() -> None:
+    """Three processes on five aircraft of mixed types; four on two (two shares empty)."""
+    types = [TYPES[i % len(TYPES)] for i in range(5)]
+    initial = [start(i, t, 28000.0 + 1000.0 * i, 0.74) for i, t in enumerate(types)]
+    for subset, workers in ((initial, 3), (initial[:2], 4)):
+        ref = _weave(subset, 1)
+        for a, b in zip(ref, _weave(subset, workers), strict=True):
+            _assert_same(a, b)
+
+
+def test_workers_count_the_main_process() -> None:
+    with jm.JSBSimDynamics(FRAME, workers=3) as dyn:
+        assert dyn.worker_pids[0] == os.getpid()
+        assert dyn.worker_pids[1:] == dyn.spawned_pids
+        assert len(dyn.spawned_pids) == 2

@@ -646,6 +646,10 @@ class LocalFleet:
 class JSBSimDynamics:
     """The Dynamics protocol on JSBSim airliners; ``workers`` > 1 spreads them over processes.
 
+    ``workers`` is the number of processes flying aircraft: with ``workers=N`` this process
+    flies one share of the fleet and N - 1 spawned worker processes fly the others, the
+    shares balanced by each type's step cost (:mod:`~acas_fdm.dynamics.jsbsim_workers`).
+
     Results are identical for any number of workers: every aircraft is its own FGFDMExec,
     stepped through the whole cycle with the same setpoints, and the raw JSBSim values are
     converted to the simulation frame in the main process.
@@ -707,8 +711,14 @@ class JSBSimDynamics:
 
     @property
     def worker_pids(self) -> list[int]:
-        """Process ids of the worker processes (empty with ``workers=1``)."""
+        """Process ids of the ``workers`` processes flying the aircraft: this process (it
+        flies one share) and the spawned ones; empty with ``workers=1``."""
         return [] if self._pool is None else list(self._pool.pids)
+
+    @property
+    def spawned_pids(self) -> list[int]:
+        """Process ids of the spawned worker processes (``workers - 1`` of them)."""
+        return [] if self._pool is None else list(self._pool.spawned_pids)
 
     def close(self) -> None:
         self._ready = False

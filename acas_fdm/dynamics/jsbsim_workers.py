@@ -1,36 +1,56 @@
 """Worker processes for :class:`~acas_fdm.dynamics.jsbsim_model.JSBSimDynamics`.
 
 ``FGFDMExec`` cannot be pickled and ``run()`` holds the GIL, so parallel means processes that
-own their aircraft. Each worker owns a contiguous slice of the fleet (a
-:class:`~acas_fdm.dynamics.jsbsim_model.LocalFleet`, with its own generated model folder);
-each cycle the main process sends every worker its setpoints first, then gathers the raw
-states, so the workers run the cycle concurrently. The raw JSBSim values travel as float64
-arrays and are converted in the main process: the result is bit-for-bit the one-process result.
+own their aircraft. With ``workers=N`` the fleet is cut into N shares balanced by the types'
+step cost (:func:`assign`); the main process flies the first share itself (a
+:class:`~acas_fdm.dynamics.jsbsim_model.LocalFleet`) and each of N - 1 spawned workers owns
+another (a ``LocalFleet`` with its own generated model folder). Each cycle the main process
+sends every worker its setpoints first, flies its own share, then gathers the raw states, so
+all shares run the cycle concurrently; reset (load and trim) runs the same way. The raw
+JSBSim values travel as float64 arrays and are converted in the main process: the result is
+bit-for-bit the one-process result.
+
+Measured on the 2-vCPU VM (16 airliners, cycle 10 s): the messages are ~0.1 ms a cycle
+against ~100 ms of stepping, so pickled arrays over a pipe are kept (shared memory would
+save nothing measurable); flying a share in the main process saves one interpreter start-up
+(~0.35 s of CPU) and the IPC of that share.
 
 Processes are started with ``spawn`` (no inherited threads or JSBSim state).
 """
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import multiprocessing as mp
+import os
 import traceback
+from collections.abc import Iterator
+from dataclasses import dataclass
 from multiprocessing.connection import Connection
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from acas_fdm.dynamics.base import F64, DynamicsError, Envelope
-from acas_fdm.dynamics.jsbsim_model import RAW_PROPS
+from acas_fdm.dynamics.jsbsim_model import RAW_PROPS, LocalFleet, quiet_logger
 
 START_METHOD = "spawn"
 JOIN_TIMEOUT_S = 10.0
+# With ``workers=N`` this process flies one share and N - 1 spawned processes the others.
+IN_PROCESS = True
+# A worker needs no BLAS threads (it stacks rows); OpenBLAS starting one per core costs
+# ~0.1 s of the worker's start-up here.
+CHILD_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
+# Relative cost of a 120 Hz model step per type (generated model with the autopilot),
+# measured here: the lowest thread CPU per step of 25 interleaved runs, over the 737's.
+STEP_COST = {"737": 1.0, "787-8": 1.09, "A320": 1.12, "B747": 0.99, "MD11": 0.92}
 
 
 def _serve(conn: Connection, rate_hz: float) -> None:
     """Worker loop: ('reset', starts, envelopes) | ('step', b, v, t, n) | ('close',)."""
-    from acas_fdm.dynamics.jsbsim_model import LocalFleet
-
+    quiet_logger()  # imports jsbsim before the first request
     fleet = LocalFleet(rate_hz)
     try:
         while True:
@@ -56,65 +76,151 @@ def _serve(conn: Connection, rate_hz: float) -> None:
         fleet.close()
 
 
+@contextlib.contextmanager
+def _child_environment() -> Iterator[None]:
+    """:data:`CHILD_ENV` (where not set) in the environment a spawned process starts with;
+    this process's own libraries, already loaded, do not read it again."""
+    added = {k: v for k, v in CHILD_ENV.items() if k not in os.environ}
+    os.environ.update(added)
+    try:
+        yield
+    finally:
+        for k in added:
+            os.environ.pop(k, None)
+
+
 def split(n: int, workers: int) -> list[slice]:
     """Contiguous, balanced slices of ``n`` aircraft over ``workers`` (empty ones dropped)."""
     bounds = np.linspace(0, n, min(workers, max(n, 1)) + 1).round().astype(int)
     return [slice(int(a), int(b)) for a, b in itertools.pairwise(bounds) if b > a]
 
 
-class WorkerPool:
-    """``workers`` processes, each flying a slice of the fleet."""
+@dataclass(frozen=True)
+class Share:
+    """The aircraft one process flies: fleet indices (ascending) and their summed cost."""
 
-    def __init__(self, workers: int, rate_hz: float) -> None:
+    index: NDArray[np.intp]
+    cost: float
+
+
+def step_cost(type_name: str) -> float:
+    """Relative cost of one model step of a type (:data:`STEP_COST`; unknown types 1.0)."""
+    return STEP_COST.get(type_name, 1.0)
+
+
+def assign(types: list[str], parts: int) -> list[Share]:
+    """``parts`` shares of the fleet balanced by step cost (longest first, each to the least
+    loaded share, ties to the lower share); deterministic, some shares may be empty."""
+    load = [0.0] * parts
+    members: list[list[int]] = [[] for _ in range(parts)]
+    for i in sorted(range(len(types)), key=lambda k: (-step_cost(types[k]), k)):
+        p = min(range(parts), key=lambda q: (load[q], q))
+        members[p].append(i)
+        load[p] += step_cost(types[i])
+    return [
+        Share(np.array(sorted(m), dtype=np.intp), c) for m, c in zip(members, load, strict=True)
+    ]
+
+
+class WorkerPool:
+    """``workers`` processes flying the fleet: with ``in_process`` (the default) this process
+    flies one share itself and ``workers - 1`` spawned processes fly the others, else
+    ``workers`` spawned processes fly them all and this process only waits."""
+
+    def __init__(self, workers: int, rate_hz: float, *, in_process: bool | None = None) -> None:
+        if in_process is None:
+            in_process = IN_PROCESS
         ctx: Any = mp.get_context(START_METHOD)
+        self._local = LocalFleet(rate_hz) if in_process else None
+        self._parts = workers
         self._conns: list[Connection] = []
         self._procs: list[Any] = []
-        for _ in range(workers):
+        for _ in range(workers - 1 if in_process else workers):
             parent, child = ctx.Pipe()
             proc = ctx.Process(target=_serve, args=(child, rate_hz), daemon=True)
-            proc.start()
+            with _child_environment():
+                proc.start()
             child.close()
             self._conns.append(parent)
             self._procs.append(proc)
-        self._slices: list[slice] = []
+        self._shares: list[Share] = []
+        self._n = 0
 
     @property
     def pids(self) -> list[int]:
+        """The processes flying aircraft: this one first when it flies a share."""
+        return ([os.getpid()] if self._local is not None else []) + self.spawned_pids
+
+    @property
+    def spawned_pids(self) -> list[int]:
         return [int(p.pid) for p in self._procs]
 
-    def _gather(self, used: int) -> F64:
-        parts: list[F64] = []
-        errors: list[str] = []
-        for conn in self._conns[:used]:
+    def _run(self, local_call: Any, requests: list[tuple[Any, ...]]) -> F64:
+        """Send the requests, run the local share, gather: the shares' rows in fleet order."""
+        for conn, req in zip(self._conns, requests, strict=True):
+            conn.send(req)
+        results: list[tuple[str, Any]] = []
+        if self._local is not None:
             try:
-                status, payload = conn.recv()
+                results.append(("ok", local_call()))
+            except DynamicsError as exc:
+                results.append(("error", str(exc)))
+        for conn in self._conns:
+            try:
+                results.append(conn.recv())
             except (EOFError, OSError):
-                status, payload = "error", "a JSBSim worker process died"
+                results.append(("error", "a JSBSim worker process died"))
+        raw = np.empty((self._n, len(RAW_PROPS)), dtype=np.float64)
+        errors: list[tuple[int, str]] = []
+        for share, (status, payload) in zip(self._shares, results, strict=True):
             if status == "ok":
-                parts.append(payload)
+                raw[share.index] = payload
             else:
-                errors.append(str(payload))
+                errors.append((int(share.index[0]) if share.index.size else self._n, payload))
         if errors:
-            raise DynamicsError(errors[0])
-        return np.vstack(parts) if parts else np.zeros((0, len(RAW_PROPS)))
-
-    def reset(self, starts: list[Any], envelopes: list[Envelope]) -> F64:
-        self._slices = split(len(starts), len(self._conns))
-        for conn, sl in zip(self._conns, self._slices, strict=False):
-            conn.send(("reset", starts[sl], envelopes[sl]))
-        for conn in self._conns[len(self._slices) :]:
-            conn.send(("reset", [], []))
-        raw = self._gather(len(self._conns))
+            raise DynamicsError(min(errors)[1])  # the first aircraft's, whoever flies it
         return raw
 
+    def reset(self, starts: list[Any], envelopes: list[Envelope]) -> F64:
+        self._n = len(starts)
+        self._shares = assign([s.type_name for s in starts], self._parts)
+        local, remote = self._split(self._shares)
+        requests = [
+            ("reset", [starts[i] for i in sh.index], [envelopes[i] for i in sh.index])
+            for sh in remote
+        ]
+
+        def local_reset() -> F64:
+            assert self._local is not None and local is not None
+            return self._local.reset(
+                [starts[i] for i in local.index], [envelopes[i] for i in local.index]
+            )
+
+        return self._run(local_reset, requests)
+
+    def _split(self, shares: list[Share]) -> tuple[Share | None, list[Share]]:
+        if self._local is None:
+            return None, shares
+        return shares[0], shares[1:]
+
     def step(self, bank_rad: F64, vs_mps: F64, tas_mps: F64, n_steps: int) -> F64:
-        if not self._slices:
-            return np.zeros((0, len(RAW_PROPS)))
-        for conn, sl in zip(self._conns, self._slices, strict=False):
-            conn.send(("step", bank_rad[sl], vs_mps[sl], tas_mps[sl], n_steps))
-        return self._gather(len(self._slices))
+        local, remote = self._split(self._shares)
+        requests = [
+            ("step", bank_rad[sh.index], vs_mps[sh.index], tas_mps[sh.index], n_steps)
+            for sh in remote
+        ]
+
+        def local_step() -> F64:
+            assert self._local is not None and local is not None
+            i = local.index
+            return self._local.step(bank_rad[i], vs_mps[i], tas_mps[i], n_steps)
+
+        return self._run(local_step, requests)
 
     def close(self) -> None:
+        if self._local is not None:
+            self._local.close()
+            self._local = None
         for conn in self._conns:
             try:
                 conn.send(("close",))
