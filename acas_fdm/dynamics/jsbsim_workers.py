@@ -43,9 +43,11 @@ IN_PROCESS = True
 # A worker needs no BLAS threads (it stacks rows); OpenBLAS starting one per core costs
 # ~0.1 s of the worker's start-up here.
 CHILD_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
-# Relative cost of a 120 Hz model step per type (generated model with the autopilot),
-# measured here: the lowest thread CPU per step of 25 interleaved runs, over the 737's.
-STEP_COST = {"737": 1.0, "787-8": 1.09, "A320": 1.12, "B747": 0.99, "MD11": 0.92}
+# Relative cost of a 120 Hz model step per type (generated model with the autopilot), thread
+# CPU per step of 60 interleaved runs over the 737's, lowest and median (loaded machine):
+# 787-8 1.14 / 1.15, A320 1.17 / 1.25, B747 1.01 / 1.03, MD11 0.97 / 1.01. By count alone
+# the 16-airliner convergence puts 8.63 of 16.93 on one of two processes (1.96x at best).
+STEP_COST = {"737": 1.0, "787-8": 1.14, "A320": 1.2, "B747": 1.02, "MD11": 0.98}
 
 
 def _serve(conn: Connection, rate_hz: float) -> None:
@@ -109,17 +111,41 @@ def step_cost(type_name: str) -> float:
 
 
 def assign(types: list[str], parts: int) -> list[Share]:
-    """``parts`` shares of the fleet balanced by step cost (longest first, each to the least
-    loaded share, ties to the lower share); deterministic, some shares may be empty."""
+    """``parts`` shares of the fleet balanced by step cost: longest first, each to the least
+    loaded share, then moves and swaps out of the busiest share while they lower it.
+    Deterministic (ties to the lower index); some shares may be empty."""
+    cost = [step_cost(t) for t in types]
     load = [0.0] * parts
     members: list[list[int]] = [[] for _ in range(parts)]
-    for i in sorted(range(len(types)), key=lambda k: (-step_cost(types[k]), k)):
+    for i in sorted(range(len(types)), key=lambda k: (-cost[k], k)):
         p = min(range(parts), key=lambda q: (load[q], q))
         members[p].append(i)
-        load[p] += step_cost(types[i])
-    return [
-        Share(np.array(sorted(m), dtype=np.intp), c) for m, c in zip(members, load, strict=True)
-    ]
+        load[p] += cost[i]
+    for _ in range(4 * len(types) + 1):
+        hi = max(range(parts), key=lambda q: (load[q], -q))
+        best: tuple[float, int, int, int] | None = None  # (pair max, share, out, in)
+        for lo in range(parts):
+            if lo == hi:
+                continue
+            for a in members[hi]:
+                for b in [-1, *members[lo]]:
+                    d = cost[a] - (cost[b] if b >= 0 else 0.0)
+                    new = max(load[hi] - d, load[lo] + d)
+                    if new < load[hi] - 1e-9 and (best is None or new < best[0] - 1e-12):
+                        best = (new, lo, a, b)
+        if best is None:
+            break
+        _, lo, a, b = best
+        members[hi].remove(a)
+        members[lo].append(a)
+        load[hi] -= cost[a]
+        load[lo] += cost[a]
+        if b >= 0:
+            members[lo].remove(b)
+            members[hi].append(b)
+            load[lo] -= cost[b]
+            load[hi] += cost[b]
+    return [Share(np.array(sorted(m), dtype=np.intp), sum(cost[i] for i in m)) for m in members]
 
 
 class WorkerPool:
