@@ -42,6 +42,8 @@ class Routes:
         self.speed = np.array([s.speed_mps for s in specs], dtype=float)
         self.planned_vs = np.array([s.planned_vs_mps for s in specs], dtype=float)
         self.idx = np.zeros(n, dtype=np.int64)
+        self.rows = np.arange(n)
+        self.last = self.count - 1  # index of the final waypoint
         self.leg_start = self.start[:, :2].copy()
         self.done = np.zeros(n, dtype=bool)  # route flown (reached or missed)
         self.reached = np.zeros(n, dtype=bool)
@@ -54,8 +56,8 @@ class Routes:
         self.planned_length_m = (seg * mask).sum(axis=1)
 
     def target(self) -> F64:
-        k = np.minimum(self.idx, self.count - 1)
-        return self.wps[np.arange(len(k)), k]
+        k = np.minimum(self.idx, self.last)
+        return self.wps[self.rows, k]
 
     def update(self, time_s: float, pos_m: F64) -> F64:
         """Advance waypoints captured by the current positions (possibly several).
@@ -76,7 +78,7 @@ class Routes:
             captured = active & ((dist <= self.capture_m) | passed)
             if not captured.any():
                 return rest
-            final = captured & (self.idx == self.count - 1)
+            final = captured & (self.idx == self.last)
             rest = np.where(final, dist, rest)
             ok = final & ((dist <= self.capture_m) | (dist <= self.tol_m))
             self.reached |= ok

@@ -177,7 +177,11 @@ def commands(
         )
         norm = np.linalg.norm(att, axis=-1)
         att = att * np.where(norm > cap, cap / np.where(norm > 0.0, norm, 1.0), 1.0)[:, None]
-    if params.hold_level_when_threatened and params.resolver is not Resolver.NONE:
+    if (
+        params.hold_level_when_threatened
+        and params.resolver is not Resolver.NONE
+        and (avo.mode != MODE_NONE).any()  # else no aircraft is threatened
+    ):
         dz = avo.pairs.r[..., 2]  # z_j - z_i
         near = (np.abs(dz) < params.hold_level_band_m) & (np.abs(dz) >= params.hold_level_floor_m)
         vz = traffic.vel_mps[:, 2]
