@@ -124,21 +124,22 @@ def potential_terms(pp: PairParameters, params: LogicParams, eta_scale: F64) -> 
     volume, 0 beyond the threshold. ``eta_scale`` (N, N) multiplies eta per pair (the
     passive factor)."""
     p = stacked(pp)
-    return _potential_terms(p, p / minima(params), pp, params, eta_scale)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return _potential_terms(p, p / minima(params), pp, params, eta_scale, etas(params))
 
 
 def _potential_terms(
-    p: F64, x: F64, pp: PairParameters, params: LogicParams, eta_scale: F64
+    p: F64, x: F64, pp: PairParameters, params: LogicParams, eta_scale: F64, eta_p: F64
 ) -> F64:
-    """:func:`potential_terms` given ``p = stacked(pp)`` and ``x = p / p0``."""
+    """:func:`potential_terms` given ``p = stacked(pp)``, ``x = p / p0`` and ``eta_p =
+    etas(params)``; floating-point errors ignored by the caller."""
     k = params.ratio()
-    eta = etas(params)[None, None, :] * eta_scale[..., None]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        if k > 1.0:
-            raw = eta * (1.0 / (x - 1.0) - 1.0 / (k - 1.0))
-            u = np.where((x > 1.0) & (x <= k), raw, 0.0)
-        else:
-            u = np.zeros_like(p)
+    eta = eta_p[None, None, :] * eta_scale[..., None]
+    if k > 1.0:
+        raw = eta * (1.0 / (x - 1.0) - 1.0 / (k - 1.0))
+        u = np.where((x > 1.0) & (x <= k), raw, 0.0)
+    else:
+        u = np.zeros_like(p)
     u = np.where(x <= 1.0, np.inf, u)
     return np.where(pp.offdiag[..., None], u, 0.0)
 
@@ -193,14 +194,15 @@ def _gradients(pp: PairParameters, params: LogicParams, vel_mps: F64) -> tuple[F
     guard = params.grad_guard * pp.d * wnorm
     q = np.where(np.abs(pp.q) < guard, -guard, pp.q)
     q = np.where(q == 0.0, -1.0, q)[..., None]
-    g_tau = (2.0 * dr * q - d2 * dw) / (q * q)
+    two_dr = 2.0 * dr
+    g_tau = (two_dr * q - d2 * dw) / (q * q)
     dv = vel_mps * dvec
     dv_own = dv[:, None, :]  # broadcast over j
     dv_oth = dv[None, :, :]  # broadcast over i
     p_own = np.where(pp.p_own == 0.0, 1.0, pp.p_own)[..., None]
     p_oth = np.where(pp.p_oth == 0.0, -1.0, pp.p_oth)[..., None]
-    g_s_own = -(2.0 * dr * p_own - d2 * dv_own) / (p_own * p_own)
-    g_s_oth = (2.0 * dr * p_oth - d2 * dv_oth) / (p_oth * p_oth)
+    g_s_own = -(two_dr * p_own - d2 * dv_own) / (p_own * p_own)
+    g_s_oth = (two_dr * p_oth - d2 * dv_oth) / (p_oth * p_oth)
     g_s = np.where(pp.s_own_active[..., None], g_s_own, g_s_oth)
     dsafe = np.where(pp.d == 0.0, 1.0, pp.d)[..., None]
     g_d = -dr / dsafe
@@ -217,30 +219,41 @@ def potential(
 ) -> Potential:
     """U_ij (saturated at own ``u_max_mps2`` (N,)) and the gradient of its dominating
     term. Invisible pairs (beyond the range) have U = 0."""
+    with np.errstate(all="ignore"):
+        return _potential(pp, params, vel_mps, eta_scale, u_max_mps2, visible)
+
+
+def _potential(
+    pp: PairParameters,
+    params: LogicParams,
+    vel_mps: F64,
+    eta_scale: F64,
+    u_max_mps2: F64,
+    visible: B,
+) -> Potential:
+    """:func:`potential`, floating-point errors ignored by the caller."""
     p_all = stacked(pp)
-    x = p_all / minima(params)
-    terms = _potential_terms(p_all, x, pp, params, eta_scale)
+    p0_all, eta_p = minima(params), etas(params)
+    x = p_all / p0_all
+    terms = _potential_terms(p_all, x, pp, params, eta_scale, eta_p)
     dom = _dominant_term(terms, x)
     is_tau, is_s = (dom == TAU)[..., None], (dom == S)[..., None]
     u_raw = _pick(is_tau, is_s, terms)
     u_raw = np.where(visible, u_raw, 0.0)
     u = np.minimum(u_raw, u_max_mps2[:, None])
-    with np.errstate(all="ignore"):
-        g_tau, g_s, g_d = _gradients(pp, params, vel_mps)
+    g_tau, g_s, g_d = _gradients(pp, params, vel_mps)
     g_p = np.where(is_tau, g_tau, np.where(is_s, g_s, g_d))
     # Where a guarded denominator still overflowed, fall back on the distance gradient.
     g_p = np.where(np.isfinite(g_p).all(axis=-1, keepdims=True), g_p, g_d)
     # dU/dp < 0 everywhere in the reaction volume: grad U points along -grad p.
     p = _pick(is_tau, is_s, p_all)
-    p0 = minima(params)[dom]
-    eta = etas(params)[dom] * eta_scale
-    with np.errstate(divide="ignore", invalid="ignore"):
-        du_dp = np.where(p > p0, -eta * p0 / (p - p0) ** 2, np.nan)
-    with np.errstate(all="ignore"):
-        grad = du_dp[..., None] * g_p
-        gx, gy, gz = g_p[..., 0], g_p[..., 1], g_p[..., 2]
-        norm = np.sqrt(gx * gx + gy * gy + gz * gz)[..., None]  # |g_p|
-        normal = np.where(norm > 0.0, -g_p / np.where(norm > 0.0, norm, 1.0), 0.0)
+    p0 = p0_all[dom]
+    eta = eta_p[dom] * eta_scale
+    du_dp = np.where(p > p0, -eta * p0 / (p - p0) ** 2, np.nan)
+    grad = du_dp[..., None] * g_p
+    gx, gy, gz = g_p[..., 0], g_p[..., 1], g_p[..., 2]
+    norm = np.sqrt(gx * gx + gy * gy + gz * gz)[..., None]  # |g_p|
+    normal = np.where(norm > 0.0, -g_p / np.where(norm > 0.0, norm, 1.0), 0.0)
     return Potential(u=u, u_raw=u_raw, dominant=dom, grad=grad, normal=normal, active=u > 0.0)
 
 
