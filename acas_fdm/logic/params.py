@@ -80,11 +80,13 @@ class LogicParams:
     vmax_mps: float = 8.0 * 1852.0 / 60.0  # the paper's 8 NM/min, for LOOKAHEAD
     # Scaling (eta) of each potential for a cooperative intruder, m/s^2: U is an
     # acceleration. U^p = eta_p * (p0/(p - p0) - p0/(p1 - p0)).
-    eta_tau_mps2: float = 1.0
-    eta_s_mps2: float = 1.0
-    eta_d_mps2: float = 1.0
+    eta_tau_mps2: float = 1.5
+    eta_s_mps2: float = 1.5
+    eta_d_mps2: float = 1.5
     passive_factor: float = 2.0  # eta(passive) = passive_factor * eta(cooperative)
-    saturation: Saturation = Saturation.PAIR
+    # SUM: a pair's forces stay equal and opposite; the aircraft's total is scaled to
+    # its limit, so the most threatening pairs are not drowned by the many (measured).
+    saturation: Saturation = Saturation.SUM
     # Diverging pairs (d increasing) exert no force: with a large reaction volume the
     # distance term would otherwise keep pushing aircraft that are already parting.
     ignore_diverging: bool = True
