@@ -100,7 +100,10 @@ class SeparationMonitor:
         self.min_dist_m = np.full(m, np.inf)
         self.min_dist_time_s = np.full(m, np.nan)
         self._prev_r: F64 | None = None  # the relative positions r1 of the last update
-        self._limits: F64 | None = None
+        # Every pair twice, for the LoS and NMAC vertical limits.
+        self._iu2 = np.concatenate([self.iu, self.iu])
+        self._ju2 = np.concatenate([self.ju, self.ju])
+        self._limits = np.concatenate([np.full(m, params.v0_m), np.full(m, NMAC_V_M)])
         self._prev_t = 0.0
 
     @property
@@ -118,27 +121,24 @@ class SeparationMonitor:
     def update(self, time_s: float, pos_m: F64, pp: PairParameters) -> list[Event]:
         """Feed one cycle's state; returns the events that closed at this cycle."""
         iu, ju = self.iu, self.ju
-        r1 = pos_m[ju] - pos_m[iu]
-        r0 = r1 if self._prev_r is None else self._prev_r
-        t_prev = self._prev_t if self._prev_r is not None else time_s
         p = self.params
         m = len(iu)
-        # LoS (v0) and NMAC (100 ft) in one call: the pairs twice, one limit per row.
-        if self._limits is None or len(self._limits) != 2 * m:
-            self._limits = np.concatenate([np.full(m, p.v0_m), np.full(m, NMAC_V_M)])
-        both_h, both_t = min_horizontal_while_vertical(
-            np.concatenate([r0, r0]), np.concatenate([r1, r1]), self._limits
-        )
+        # LoS (v0) and NMAC (100 ft) in one pass: every pair twice (rows k and m + k),
+        # one vertical limit per row.
+        r1_both = pos_m[self._ju2] - pos_m[self._iu2]
+        r0_both = r1_both if self._prev_r is None else self._prev_r
+        t_prev = self._prev_t if self._prev_r is not None else time_s
+        both_h, both_t = min_horizontal_while_vertical(r0_both, r1_both, self._limits)
         los_h, nmac_h = both_h[:m], both_h[m:]
         t_los = both_t[:m]
+        r1 = r1_both[:m]
         x1, y1, z1 = r1[:, 0], r1[:, 1], r1[:, 2]
         hh1 = x1 * x1 + y1 * y1
         h1 = np.sqrt(hh1)
         v1 = np.abs(z1)
         dist = np.sqrt(hh1 + z1 * z1)
-        z0 = r0[:, 2]
-        dz = z1 - z0
-        v_both = np.abs(np.concatenate([z0, z0]) + both_t * np.concatenate([dz, dz]))
+        z0_both = r0_both[:, 2]
+        v_both = np.abs(z0_both + both_t * (r1_both[:, 2] - z0_both))
         v_los, v_nmac = v_both[:m], v_both[m:]
 
         better = los_h < self.min_h_m
@@ -179,7 +179,7 @@ class SeparationMonitor:
                 self.events.append(e)
                 closed.append(e)
             st.open = now.copy()
-        self._prev_r = r1
+        self._prev_r = r1_both
         self._prev_t = time_s
         return closed
 
