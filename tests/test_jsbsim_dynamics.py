@@ -402,3 +402,32 @@ def test_workers_count_the_main_process() -> None:
         assert dyn.worker_pids[0] == os.getpid()
         assert dyn.worker_pids[1:] == dyn.spawned_pids
         assert len(dyn.spawned_pids) == 2
+
+
+@pytest.mark.parametrize("method", ["fork", "spawn"])
+def test_forked_and_spawned_workers_give_identical_states(
+    method: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from acas_fdm.dynamics import jsbsim_workers as jw
+
+    types = [TYPES[i % len(TYPES)] for i in range(4)]
+    initial = [start(i, t, 29000.0 + 1000.0 * i, 0.75) for i, t in enumerate(types)]
+    ref = _weave(initial, 1)
+    monkeypatch.setattr(jw, "START_METHOD", method)
+    for a, b in zip(ref, _weave(initial, 2), strict=True):
+        _assert_same(a, b)
+
+
+def test_start_method_is_spawn_beside_other_threads() -> None:
+    import threading
+
+    from acas_fdm.dynamics import jsbsim_workers as jw
+
+    stop = threading.Event()
+    thread = threading.Thread(target=stop.wait)
+    thread.start()
+    try:
+        assert jw.start_method() == "spawn"
+    finally:
+        stop.set()
+        thread.join()

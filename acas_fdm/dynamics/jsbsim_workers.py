@@ -15,7 +15,15 @@ against ~100 ms of stepping, so pickled arrays over a pipe are kept (shared memo
 save nothing measurable); flying a share in the main process saves one interpreter start-up
 (~0.35 s of CPU) and the IPC of that share.
 
-Processes are started with ``spawn`` (no inherited threads or JSBSim state).
+Start-up: a spawned worker starts an interpreter and imports numpy, jsbsim and the package
+(~0.3 s of CPU here) before it can load its aircraft, which put the 16-airliner reset at
+0.44 s against 0.26 s in one process. A forked worker starts in milliseconds (reset 0.21 s),
+so workers are forked where that is safe: on Linux, when this process runs no other Python
+thread (a thread holding a lock at the fork could deadlock the child). The pool is created
+before any aircraft of its own is loaded, the child never touches the parent's objects it
+inherits (other ``FGFDMExec``s, model folders) and leaves through ``os._exit``, so nothing
+of the parent is run or removed twice. Elsewhere workers are spawned (set
+:data:`START_METHOD` to force one); the results are the same either way.
 """
 
 from __future__ import annotations
@@ -24,6 +32,8 @@ import contextlib
 import itertools
 import multiprocessing as mp
 import os
+import sys
+import threading
 import traceback
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -36,7 +46,8 @@ from numpy.typing import NDArray
 from acas_fdm.dynamics.base import F64, DynamicsError, Envelope
 from acas_fdm.dynamics.jsbsim_model import RAW_PROPS, LocalFleet, quiet_logger
 
-START_METHOD = "spawn"
+# None: ``fork`` on Linux while this process runs one Python thread, else ``spawn``.
+START_METHOD: str | None = None
 JOIN_TIMEOUT_S = 10.0
 # With ``workers=N`` this process flies one share and N - 1 spawned processes the others.
 IN_PROCESS = True
@@ -76,6 +87,16 @@ def _serve(conn: Connection, rate_hz: float) -> None:
         return
     finally:
         fleet.close()
+
+
+def start_method() -> str:
+    """How workers start: :data:`START_METHOD` if set; else ``fork`` where it is safe here
+    (Linux, no other Python thread that could hold a lock), else ``spawn``."""
+    if START_METHOD is not None:
+        return START_METHOD
+    if sys.platform.startswith("linux") and threading.active_count() == 1:
+        return "fork"
+    return "spawn"
 
 
 @contextlib.contextmanager
@@ -156,8 +177,8 @@ class WorkerPool:
     def __init__(self, workers: int, rate_hz: float, *, in_process: bool | None = None) -> None:
         if in_process is None:
             in_process = IN_PROCESS
-        ctx: Any = mp.get_context(START_METHOD)
-        self._local = LocalFleet(rate_hz) if in_process else None
+        ctx: Any = mp.get_context(start_method())
+        self._local: LocalFleet | None = None
         self._parts = workers
         self._conns: list[Connection] = []
         self._procs: list[Any] = []
@@ -169,6 +190,8 @@ class WorkerPool:
             child.close()
             self._conns.append(parent)
             self._procs.append(proc)
+        if in_process:  # after the fork: the children have no copy of it
+            self._local = LocalFleet(rate_hz)
         self._shares: list[Share] = []
         self._n = 0
 
