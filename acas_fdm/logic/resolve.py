@@ -58,6 +58,12 @@ class Avoidance:
     visible: B  # (N, N) within the detection range
 
 
+def _norm3(v: F64) -> F64:
+    """``np.linalg.norm(v, axis=-1)`` of 3-vectors: the same values, fewer calls."""
+    x, y, z = v[..., 0], v[..., 1], v[..., 2]
+    return np.sqrt(x * x + y * y + z * z)
+
+
 def visibility(pos_m: F64, params: LogicParams) -> B:
     """Intruders within the detection range R (slant distance); never oneself."""
     r = pos_m[None, :, :] - pos_m[:, None, :]
@@ -66,9 +72,7 @@ def visibility(pos_m: F64, params: LogicParams) -> B:
 
 def _visible(r: F64, params: LogicParams, offdiag: B) -> B:
     """:func:`visibility` from the relative positions ``r`` (N, N, 3)."""
-    x, y, z = r[..., 0], r[..., 1], r[..., 2]
-    dist = np.sqrt(x * x + y * y + z * z)
-    return (dist <= params.range_m) & offdiag
+    return (_norm3(r) <= params.range_m) & offdiag
 
 
 def avoidance(traffic: Traffic, params: LogicParams, u_max_mps2: F64) -> Avoidance:
@@ -124,6 +128,8 @@ def avoidance(traffic: Traffic, params: LogicParams, u_max_mps2: F64) -> Avoidan
                     mnorm > 1e-6, mnorm, 1.0
                 )
                 angle = angle + params.adaptive_blend_rad * np.where(mnorm > 1e-6, align, 0.0)
+            if params.adaptive_blend_rad == 0.0:
+                angle = angle[:1, :1]  # one angle for all pairs: its cosine broadcasts
             c, s = np.cos(angle)[..., None], np.sin(angle)[..., None]
             horizontal = (mode != MODE_LEVEL_OFF)[..., None]
             unit = np.where(horizontal, c * unit + s * flee, unit)
@@ -143,7 +149,7 @@ def avoidance(traffic: Traffic, params: LogicParams, u_max_mps2: F64) -> Avoidan
     mode = np.where(avoiding, mode, MODE_NONE)
     force = pair_force.sum(axis=1)
     if params.saturation in (Saturation.SUM, Saturation.URGENCY):
-        norm = np.linalg.norm(force, axis=-1, keepdims=True)
+        norm = _norm3(force)[:, None]
         cap = u_max_mps2[:, None]
         force = np.where(norm > cap, force * cap / np.where(norm > 0.0, norm, 1.0), force)
     return Avoidance(
@@ -175,7 +181,7 @@ def commands(
         cap = params.att_accel_max_mps2 - level * (
             params.att_accel_max_mps2 - params.att_accel_avoiding_mps2
         )
-        norm = np.linalg.norm(att, axis=-1)
+        norm = _norm3(att)
         att = att * np.where(norm > cap, cap / np.where(norm > 0.0, norm, 1.0), 1.0)[:, None]
     if (
         params.hold_level_when_threatened
