@@ -42,6 +42,7 @@ class Routes:
         self.speed = np.array([s.speed_mps for s in specs], dtype=float)
         self.planned_vs = np.array([s.planned_vs_mps for s in specs], dtype=float)
         self.idx = np.zeros(n, dtype=np.int64)
+        self._plan: Plan | None = None
         self.rows = np.arange(n)
         self.last = self.count - 1  # index of the final waypoint
         self.leg_start = self.start[:, :2].copy()
@@ -78,6 +79,7 @@ class Routes:
             captured = active & ((dist <= self.capture_m) | passed)
             if not captured.any():
                 return rest
+            self._plan = None  # the plan changes only here
             final = captured & (self.idx == self.last)
             rest = np.where(final, dist, rest)
             ok = final & ((dist <= self.capture_m) | (dist <= self.tol_m))
@@ -92,24 +94,33 @@ class Routes:
 
     def plan(self) -> Plan:
         """Next waypoint; once the route is flown, a point far along the final leg's
-        course (the aircraft flies on along its plan, not along its current track)."""
+        course (the aircraft flies on along its plan, not along its current track).
+        Kept (read-only arrays) until :meth:`update` captures a waypoint."""
+        if self._plan is None:
+            self._plan = self._new_plan()
+        return self._plan
+
+    def _new_plan(self) -> Plan:
         tgt = self.target().copy()
         leg = tgt[:, :2] - self.leg_start
         norm = np.sqrt(leg[:, 0] * leg[:, 0] + leg[:, 1] * leg[:, 1])[:, None]
         ahead = tgt[:, :2] + leg / np.where(norm > 0, norm, 1.0) * 1.0e6
         tgt[:, :2] = np.where(self.done[:, None] & (norm > 0), ahead, tgt[:, :2])
         tgt[:, 2] = np.where(self.done, self.hold_alt, tgt[:, 2])
+        has_target = ~self.done | (norm[:, 0] > 0)
+        leg_start = self.leg_start.copy()
+        for a in (tgt, has_target, leg_start):
+            a.flags.writeable = False
         return Plan(
             target_m=tgt,
-            has_target=~self.done | (norm[:, 0] > 0),
+            has_target=has_target,
             speed_mps=self.speed,
             planned_vs_mps=self.planned_vs,
-            leg_start_m=self.leg_start.copy(),
+            leg_start_m=leg_start,
         )
 
     def advance_plan_altitude(self, cycle_s: float) -> None:
         """Fly the planned altitude profile alone (no avoidance) for one cycle."""
-        # plan().target_m[:, 2] without the rest of the plan.
-        tgt = np.where(self.done, self.hold_alt, self.target()[:, 2])
+        tgt = self.plan().target_m[:, 2]
         vz = desired_vertical_speed(tgt - self.alt_plan, self.planned_vs, self.params)
         self.alt_plan = self.alt_plan + vz * cycle_s
