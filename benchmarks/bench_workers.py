@@ -95,11 +95,14 @@ def main() -> int:
     parser.add_argument(
         "--all-spawned",
         action="store_true",
-        help="N spawned processes fly the aircraft, this one only waits (the old layout)",
+        help="N worker processes fly the aircraft, this one only waits (the old layout)",
     )
+    parser.add_argument("--start-method", choices=["fork", "spawn"], help="default: the pool's")
     args = parser.parse_args()
     if args.all_spawned:
         jsbsim_workers.IN_PROCESS = False
+    if args.start_method:
+        jsbsim_workers.START_METHOD = args.start_method
     types = fleet(args.aircraft)
     runs: dict[int, list[dict[str, Any]]] = {1: [], args.workers: []}
     load0 = os.getloadavg()
@@ -123,7 +126,8 @@ def main() -> int:
             "other": med(w, "other_cores"),
         }
     n = args.workers
-    layout = "all spawned" if args.all_spawned else f"this process + {n - 1} spawned"
+    layout = "all workers" if args.all_spawned else f"this process + {n - 1} workers"
+    layout += f", {jsbsim_workers.start_method()}ed"
     print(f"{args.aircraft} aircraft, {args.seconds:g} simulated s, cycle {args.cycle_s:g} s,")
     print(f"median of {args.repeats} alternating repeats; workers={n}: {layout}")
     print(f"load average {load0[0]:.2f} before, {load1[0]:.2f} after (cores: {os.cpu_count()})")
