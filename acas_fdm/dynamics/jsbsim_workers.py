@@ -3,21 +3,33 @@
 ``FGFDMExec`` cannot be pickled and ``run()`` holds the GIL, so parallel means processes that
 own their aircraft. With ``workers=N`` the fleet is cut into N shares balanced by the types'
 step cost (:func:`assign`); the main process flies the first share itself (a
-:class:`~acas_fdm.dynamics.jsbsim_model.LocalFleet`) and each of N - 1 spawned workers owns
-another (a ``LocalFleet`` with its own generated model folder). Each cycle the main process
-sends every worker its setpoints first, flies its own share, then gathers the raw states, so
-all shares run the cycle concurrently; reset (load and trim) runs the same way. The raw
-JSBSim values travel as float64 arrays and are converted in the main process: the result is
-bit-for-bit the one-process result.
+:class:`~acas_fdm.dynamics.jsbsim_model.LocalFleet`) and each of N - 1 worker processes owns
+another (a ``LocalFleet`` with its own generated model folder): N processes fly aircraft.
+Each cycle the main process sends every worker its setpoints first, flies its own share,
+then gathers the raw states, so all shares run the cycle concurrently; reset (load and trim)
+runs the same way. The raw JSBSim values travel as float64 arrays and are converted in the
+main process: the result is bit-for-bit the one-process result.
 
-Measured on the 2-vCPU VM (16 airliners, cycle 10 s): the messages are ~0.1 ms a cycle
-against ~100 ms of stepping, so pickled arrays over a pipe are kept (shared memory would
-save nothing measurable); flying a share in the main process saves one interpreter start-up
-(~0.35 s of CPU) and the IPC of that share.
+Measured on the 2-vCPU VM (16 airliners, cycle 10 s, ``benchmarks/bench_workers.py``):
+
+- IPC: a round trip of one share's setpoints and states over a pipe is ~80 us against
+  ~90 ms of stepping per cycle (0.1 %), so pickled arrays over a pipe are kept; shared
+  memory would save nothing measurable. Flying a share in the main process saves one
+  process's start-up and that share's IPC.
+- Balance: by count the two halves of the convergence fleet differ by 4 % in step cost
+  (:data:`STEP_COST`), and the first worker's stepping CPU was 1-6 % above the second's;
+  balanced, the shares differ by 0.2 % in cost and the two processes' CPU by ~1.5 %.
+- Two busy vCPUs slow each other: a JSBSim fleet's stepping CPU rises while the other vCPU
+  runs anything, by about as much for a pure-Python spin loop (8 %, 11 % in two interleaved
+  runs) as for a second JSBSim fleet (7 %, 8 %) or a 128 MB memory copy (3 %, 8 %); pinning
+  the two fleets to a vCPU each did not help (-2 %, +3 %). So it is the VM's cores, not
+  cache or memory traffic of ours (and BLAS threads play no part: stepping does no BLAS).
+  On an idle machine 5.97 s of CPU on two processes against 5.20 s on one was measured
+  before: that, not this module, caps the stepping speed-up at ~1.7-1.9 here.
 
 Start-up: a spawned worker starts an interpreter and imports numpy, jsbsim and the package
 (~0.3 s of CPU here) before it can load its aircraft, which put the 16-airliner reset at
-0.44 s against 0.26 s in one process. A forked worker starts in milliseconds (reset 0.21 s),
+0.44 s against 0.26 s in one process. A forked worker starts in milliseconds (reset 0.21-0.24 s),
 so workers are forked where that is safe: on Linux, when this process runs no other Python
 thread (a thread holding a lock at the fork could deadlock the child). The pool is created
 before any aircraft of its own is loaded, the child never touches the parent's objects it
@@ -29,7 +41,6 @@ of the parent is run or removed twice. Elsewhere workers are spawned (set
 from __future__ import annotations
 
 import contextlib
-import itertools
 import multiprocessing as mp
 import os
 import sys
@@ -49,9 +60,10 @@ from acas_fdm.dynamics.jsbsim_model import RAW_PROPS, LocalFleet, quiet_logger
 # None: ``fork`` on Linux while this process runs one Python thread, else ``spawn``.
 START_METHOD: str | None = None
 JOIN_TIMEOUT_S = 10.0
-# With ``workers=N`` this process flies one share and N - 1 spawned processes the others.
+# With ``workers=N`` this process flies one share and N - 1 worker processes the others;
+# False: N workers fly them all and this process only waits (the layout before).
 IN_PROCESS = True
-# A worker needs no BLAS threads (it stacks rows); OpenBLAS starting one per core costs
+# A spawned worker needs no BLAS threads (it stacks rows); OpenBLAS starting one per core costs
 # ~0.1 s of the worker's start-up here.
 CHILD_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
 # Relative cost of a 120 Hz model step per type (generated model with the autopilot), thread
@@ -110,12 +122,6 @@ def _child_environment() -> Iterator[None]:
     finally:
         for k in added:
             os.environ.pop(k, None)
-
-
-def split(n: int, workers: int) -> list[slice]:
-    """Contiguous, balanced slices of ``n`` aircraft over ``workers`` (empty ones dropped)."""
-    bounds = np.linspace(0, n, min(workers, max(n, 1)) + 1).round().astype(int)
-    return [slice(int(a), int(b)) for a, b in itertools.pairwise(bounds) if b > a]
 
 
 @dataclass(frozen=True)
