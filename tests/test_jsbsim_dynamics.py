@@ -431,3 +431,17 @@ def test_start_method_is_spawn_beside_other_threads() -> None:
     finally:
         stop.set()
         thread.join()
+
+
+def test_untrimmable_condition_in_the_worker_share() -> None:
+    from acas_fdm.dynamics.jsbsim_workers import assign
+
+    initial = [start(0, "A320", 30000.0, 0.76), start(1, "A320", 41000.0, 0.60)]
+    assert [s.index.tolist() for s in assign([s.type_name for s in initial], 2)] == [[0], [1]]
+    envs = [load_type(s.type_name).envelope for s in initial]
+    with jm.JSBSimDynamics(FRAME, workers=2) as dyn:
+        with pytest.raises(DynamicsError, match=r"^A320 cannot trim at FL410 M0\.60"):
+            dyn.reset(initial, envs)
+        # The pool is still in step: a good fleet resets and flies.
+        state = dyn.reset(initial[:1] * 2, envs[:1] * 2)
+        assert state.n == 2
