@@ -24,8 +24,12 @@ Measured on the 2-vCPU VM (16 airliners, cycle 10 s, ``benchmarks/bench_workers.
   runs) as for a second JSBSim fleet (7 %, 8 %) or a 128 MB memory copy (3 %, 8 %); pinning
   the two fleets to a vCPU each did not help (-2 %, +3 %). So it is the VM's cores, not
   cache or memory traffic of ours (and BLAS threads play no part: stepping does no BLAS).
-  On an idle machine 5.97 s of CPU on two processes against 5.20 s on one was measured
-  before: that, not this module, caps the stepping speed-up at ~1.7-1.9 here.
+  On the idle machine (other load <= 0.02 cores, six runs of 3 repeats) two processes used
+  1.01-1.31x the CPU of one (median 1.21; one process alone ran at 3.96-5.26 s, two at
+  2.74-3.08 s of wall stepping), so the wall speed-up was 1.43-1.85 for stepping (median
+  1.50) and 1.43-1.84 in total: that, not this module, caps ``--workers 2`` here. What this
+  module still adds: the stepping wall is 4-6 % over the busiest process's CPU (the cycle
+  barrier and the main process's share of the IPC).
 
 Start-up: a spawned worker starts an interpreter and imports numpy, jsbsim and the package
 (~0.3 s of CPU here) before it can load its aircraft, which put the 16-airliner reset at
