@@ -176,10 +176,18 @@ def sliding_directions(
     vertical = v_coef[..., None] * pez_hat
 
     avz = np.abs(vz)
+    # Exactly one climbs: the other is pushed the opposite way, but never past the
+    # climbing threshold itself (else it becomes a climber towards the aircraft beyond
+    # it, and so on down a cascade); both sides compute the same cap.
+    room_own = np.maximum(thr - avz, 0.0)
     level_speed = np.where(
         toward_own & toward_oth,
         np.abs(vz[:, None] - vz[None, :]),
-        np.where(toward_own, avz[:, None], np.where(toward_oth, avz[None, :], 0.0)),
+        np.where(
+            toward_own,
+            np.minimum(avz[:, None], room_own[None, :]),
+            np.where(toward_oth, np.minimum(avz[None, :], room_own[:, None]), 0.0),
+        ),
     )
     unit = np.where(vertical_ok[..., None], vertical, horizontal)
     mode = np.where(vertical_ok, MODE_LEVEL_OFF, np.where(tie, MODE_TIE, MODE_HORIZONTAL))
