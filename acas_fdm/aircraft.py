@@ -7,7 +7,6 @@ key names, converted to SI here) and, for the 6-DOF model, the autopilot gains.
 from __future__ import annotations
 
 import os
-import tomllib
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
@@ -15,6 +14,7 @@ from typing import Any
 
 from acas_fdm.dynamics.base import Envelope
 from acas_fdm.errors import InputError
+from acas_fdm.tomlfile import read_toml
 from acas_fdm.units import DEG, FPM, G0, KT
 
 PROJECT_ROOT = Path(__file__).resolve().parent.parent
@@ -80,11 +80,7 @@ def load_type(name: str) -> AircraftType:
 
 
 def parse_type_file(path: Path) -> AircraftType:
-    try:
-        with path.open("rb") as f:
-            data = tomllib.load(f)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(path, None, f"TOML syntax error: {exc}") from None
+    data = read_toml(path)
     allowed = {"name", "description", "jsbsim", "envelope", "autopilot"}
     for key in data:
         if key not in allowed:

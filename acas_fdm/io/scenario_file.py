@@ -22,7 +22,6 @@ what was expected. The format::
 from __future__ import annotations
 
 import math
-import tomllib
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, fields, replace
 from enum import Enum
@@ -34,6 +33,7 @@ from acas_fdm.aircraft import available_types
 from acas_fdm.errors import InputError
 from acas_fdm.logic.params import LogicParams, Resolver
 from acas_fdm.scenario import AircraftSpec, Equipage, Model, Scenario, Waypoint
+from acas_fdm.tomlfile import read_toml
 from acas_fdm.units import DEG, FPM, FT, KT, NM
 
 E = TypeVar("E", bound=Enum)
@@ -276,17 +276,7 @@ class _Table:
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate one scenario file (TOML)."""
     path = Path(path)
-    if not path.exists():
-        raise InputError(path, None, "no such file")
-    if not path.is_file():
-        raise InputError(path, None, "not a file")
-    try:
-        with path.open("rb") as f:
-            data = tomllib.load(f)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(path, None, f"TOML syntax error: {exc}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(path, None, f"cannot read: {exc}") from None
+    data = read_toml(path)
     return parse_scenario(data, path, path.stem)
 
 

@@ -32,7 +32,6 @@ from __future__ import annotations
 
 import copy
 import math
-import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -42,6 +41,7 @@ from acas_fdm.errors import InputError
 from acas_fdm.io.scenario_file import POLYGON_KEYS, logic_keys, parse_scenario
 from acas_fdm.logic.params import Resolver
 from acas_fdm.scenario import Model
+from acas_fdm.tomlfile import read_toml
 
 SWEEP_KEYS = ("name", "description", "base", "out", "seeds", "models", "resolvers", "plot")
 SWEEP_TABLES = ("vary", "configs")
@@ -179,24 +179,10 @@ def _apply(
     return doc
 
 
-def _read_toml(path: Path) -> dict[str, Any]:
-    if not path.exists():
-        raise InputError(path, None, "no such file")
-    if not path.is_file():
-        raise InputError(path, None, "not a file")
-    try:
-        with path.open("rb") as f:
-            return tomllib.load(f)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(path, None, f"TOML syntax error: {exc}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(path, None, f"cannot read: {exc}") from None
-
-
 def load_sweep(path: str | Path) -> SweepSpec:
     """Read and validate a sweep file."""
     path = Path(path)
-    return parse_sweep(_read_toml(path), path)
+    return parse_sweep(read_toml(path), path)
 
 
 def _quote(path: str) -> str:
@@ -316,7 +302,7 @@ def parse_sweep(data: Mapping[str, Any], source: Path, base_dir: Path | None = N
         if not isinstance(sw["base"], str) or not sw["base"]:
             raise InputError(source, "sweep.base", f"expected a file name, got {sw['base']!r}")
         base_path = base_dir / sw["base"]
-        base = _read_toml(base_path)
+        base = read_toml(base_path)
         if "sweep" in base:
             raise InputError(source, "sweep.base", f"{base_path} is a sweep file, not a scenario")
         base_source = base_path
