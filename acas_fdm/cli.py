@@ -75,7 +75,11 @@ def _validate(args: argparse.Namespace) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
+    """The parser. The heavier subcommands (sweep, autopilot-margins) define their options
+    in their own modules, imported only when that subcommand is on the command line, so
+    ``acas-fdm --help`` and ``acas-fdm fly`` stay quick."""
+    words = set(sys.argv[1:] if argv is None else argv)
     parser = argparse.ArgumentParser(
         prog="acas-fdm",
         description="Symmetrical-force-field collision avoidance flown on 6-DOF airliners.",
@@ -93,7 +97,8 @@ def build_parser() -> argparse.ArgumentParser:
     ):
         p = sub.add_parser(name, help=text)
         p.set_defaults(handler=_lazy(module), module=module)
-        _lazy_arguments(module, p)
+        if name in words:
+            _lazy_arguments(module, p)
     return parser
 
 
@@ -120,7 +125,7 @@ def _lazy(module: str):  # type: ignore[no-untyped-def]
 def main(argv: Sequence[str] | None = None) -> int:
     from acas_fdm.errors import InputError
 
-    parser = build_parser()
+    parser = build_parser(argv)
     args = parser.parse_args(argv)
     try:
         return int(args.handler(args))
