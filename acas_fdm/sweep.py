@@ -25,7 +25,15 @@ from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any, TextIO
 
 from acas_fdm.errors import InputError
-from acas_fdm.io.sweep_file import RunTask, SweepSpec, format_value, load_sweep, parse_sweep
+from acas_fdm.io.sweep_file import (
+    LEADING_COLUMNS,
+    TRAILING_COLUMNS,
+    RunTask,
+    SweepSpec,
+    format_value,
+    load_sweep,
+    parse_sweep,
+)
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -70,17 +78,7 @@ def _worker_init() -> None:
 
 def run_columns(spec: SweepSpec) -> list[str]:
     """The columns of runs.csv for this sweep."""
-    return [
-        "run_key",
-        "config",
-        "model",
-        "resolver",
-        *spec.columns,
-        "seed",
-        "status",
-        "reason",
-        *METRIC_COLUMNS,
-    ]
+    return [*LEADING_COLUMNS, *spec.columns, *TRAILING_COLUMNS, *METRIC_COLUMNS]
 
 
 def _num(v: float) -> str:

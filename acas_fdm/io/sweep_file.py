@@ -48,15 +48,10 @@ SWEEP_TABLES = ("vary", "configs")
 RANGE_KEYS = ("start", "stop", "step")
 RANGE_MAX_VALUES = 100_000
 # Columns of runs.csv that a varied parameter's column name must not take.
-FIXED_COLUMNS = (
-    "run_key",
-    "config",
-    "model",
-    "resolver",
-    "seed",
-    "status",
-    "reason",
-)
+# runs.csv: these, then the varied parameters, then these, then the metrics.
+LEADING_COLUMNS = ("run_key", "config", "model", "resolver")
+TRAILING_COLUMNS = ("seed", "status", "reason")
+FIXED_COLUMNS = LEADING_COLUMNS + TRAILING_COLUMNS
 
 Value = int | float | str | bool
 
