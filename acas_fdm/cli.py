@@ -23,6 +23,12 @@ def _fly_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--plot", action="store_true", help="also write tracks.png and separation.png")
     p.add_argument("--workers", type=int, default=1, help="JSBSim worker processes (default 1)")
     p.add_argument("--quiet", action="store_true", help="no summary table")
+    p.add_argument(
+        "--dump",
+        type=Path,
+        metavar="FILE",
+        help="also write the scenario flown as a plain scenario file (generated aircraft listed)",
+    )
 
 
 def _fly(args: argparse.Namespace) -> int:
@@ -42,6 +48,10 @@ def _fly(args: argparse.Namespace) -> int:
             scenario, logic=replace(scenario.logic, resolver=Resolver(args.resolver))
         )
     model = Model(args.model) if args.model else scenario.model
+    if args.dump is not None:
+        from acas_fdm.io.scenario_file import dump_scenario
+
+        dump_scenario(replace(scenario, model=model), args.dump)
     out = args.out if args.out is not None else Path("reports") / scenario.name
     try:
         result = run(scenario, out_dir=out, model=model, workers=args.workers)
@@ -61,17 +71,31 @@ def _fly(args: argparse.Namespace) -> int:
 
 def _validate_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("files", type=Path, nargs="+", help="scenario TOML files")
+    p.add_argument(
+        "--dump",
+        type=Path,
+        metavar="FILE",
+        help="write the (one) scenario as a plain scenario file, generated aircraft listed",
+    )
 
 
 def _validate(args: argparse.Namespace) -> int:
+    from acas_fdm.errors import InputError
     from acas_fdm.io import load_scenario
 
+    if args.dump is not None and len(args.files) != 1:
+        raise InputError(None, "--dump", f"expected one scenario file, got {len(args.files)}")
     for f in args.files:
         s = load_scenario(f)
         print(
             f"{f}: ok: {s.name}, {s.n} aircraft, {s.duration_s:g} s in cycles of {s.cycle_s:g} s, "
             f"model {s.model.value}, resolver {s.logic.resolver.value}"
+            + (f"; {s.notes}" if s.notes else "")
         )
+        if args.dump is not None:
+            from acas_fdm.io.scenario_file import dump_scenario
+
+            print(f"written: {dump_scenario(s, args.dump)}")
     return 0
 
 

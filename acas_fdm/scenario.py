@@ -58,6 +58,8 @@ class Scenario:
     model: Model = Model.JSBSIM
     logic: LogicParams = field(default_factory=LogicParams)
     aircraft: tuple[AircraftSpec, ...] = ()
+    weight: float = 1.0  # of this encounter in a set (importance sampling); 1 otherwise
+    notes: str = ""  # what a generator drew (e.g. the CPA of an encounter)
 
     @property
     def n(self) -> int:

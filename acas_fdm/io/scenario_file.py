@@ -31,6 +31,7 @@ from typing import Any, TypeVar
 
 from acas_fdm import generators
 from acas_fdm.aircraft import available_types, load_type
+from acas_fdm.encounters.parametric import Dist, EncounterParams, encounter
 from acas_fdm.errors import InputError
 from acas_fdm.logic.params import LogicParams, Resolver
 from acas_fdm.scenario import AircraftSpec, Equipage, Model, Scenario, Waypoint
@@ -142,6 +143,7 @@ TOP_KEYS = (
     "seed",
     "model",
     "resolver",
+    "weight",
     "reference",
     "logic",
     "aircraft",
@@ -163,7 +165,6 @@ AIRCRAFT_KEYS = (
     "route",
 )
 WAYPOINT_KEYS = ("x_nm", "y_nm", "alt_ft")
-GENERATOR_KINDS = ("polygon",)
 POLYGON_KEYS = (
     "kind",
     "n",
@@ -175,6 +176,55 @@ POLYGON_KEYS = (
     "type",
     "equipage",
 )
+ENCOUNTER_KEYS = (
+    "kind",
+    "intruders",
+    "types",
+    "alt_ft",
+    "crossing_deg",
+    "hmd_nm",
+    "vmd_ft",
+    "tcpa_s",
+    "speed_kt",
+    "vs_fpm",
+    "level_fraction",
+    "passive_fraction",
+    "after_s",
+    "vertical_after_s",
+    "alt_min_ft",
+    "min_start_separation_nm",
+    "max_draws",
+)
+LINCOLN_KEYS = (
+    "kind",
+    "types",
+    "passive_fraction",
+    "layers",
+    "lead_s",
+    "after_s",
+    "max_draws",
+)
+# Generator kinds and the keys of each (sweeps may vary any of them but ``kind``).
+GENERATOR_KEYS: dict[str, tuple[str, ...]] = {
+    "polygon": POLYGON_KEYS,
+    "encounter": ENCOUNTER_KEYS,
+    "lincoln": LINCOLN_KEYS,
+}
+GENERATOR_KINDS = tuple(GENERATOR_KEYS)
+DIST_KEYS = ("min", "max")
+INTRUDERS_MAX = 16
+MAX_DRAWS_MAX = 1_000_000
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Generated:
+    """What a generator gives: the aircraft, and what the scenario takes from it when the
+    file does not say (its duration), its weight and a description of the draw."""
+
+    aircraft: tuple[AircraftSpec, ...]
+    duration_s: float | None = None
+    weight: float = 1.0
+    notes: str = ""
 
 
 @dataclass(frozen=True, slots=True)
@@ -302,6 +352,7 @@ def parse_scenario(data: Mapping[str, Any], source: Path, name_default: str) -> 
     seed = top.integer("seed", 0, lo=0)
     model = top.enum("model", Model, Model.JSBSIM)
     resolver = top.enum("resolver", Resolver, Resolver.SFF)
+    weight = top.number("weight", 1.0, ok=POSITIVE)
 
     ref_lat_deg, ref_lon_deg = _DEFAULTS["ref_lat_deg"], _DEFAULTS["ref_lon_deg"]
     if "reference" in data:
@@ -322,10 +373,18 @@ def parse_scenario(data: Mapping[str, Any], source: Path, name_default: str) -> 
             f"{which} of [[aircraft]] and [generator] given; expected exactly one of them",
         )
     types = available_types()
+    generated = Generated(aircraft=())
     if has_aircraft:
         aircraft = _parse_aircraft_list(top, types)
     else:
-        aircraft = _parse_generator(top.sub("generator"), seed, types)
+        generated = _parse_generator(top.sub("generator"), seed, types)
+        aircraft = generated.aircraft
+        if "duration_s" not in data and generated.duration_s is not None:
+            duration_s = generated.duration_s
+            if cycle_s > duration_s:
+                raise top.error(
+                    "cycle_s", f"expected at most the generated duration_s ({duration_s:g} s)"
+                )
 
     return Scenario(
         name=name,
@@ -339,6 +398,8 @@ def parse_scenario(data: Mapping[str, Any], source: Path, name_default: str) -> 
         model=model,
         logic=logic,
         aircraft=aircraft,
+        weight=generated.weight if has_generator else weight,
+        notes=generated.notes,
     )
 
 
@@ -495,12 +556,20 @@ def _parse_route(t: _Table, start_alt_ft: float, type_name: str) -> tuple[Waypoi
     return tuple(waypoints)
 
 
-def _parse_generator(t: _Table, seed: int, types: list[str]) -> tuple[AircraftSpec, ...]:
+def _parse_generator(t: _Table, seed: int, types: list[str]) -> Generated:
     kind = t.string("kind")
     if kind not in GENERATOR_KINDS:
         allowed = ", ".join(repr(k) for k in GENERATOR_KINDS)
         raise t.error("kind", f"unknown generator {kind!r}; expected one of {allowed}")
-    t.check_keys(POLYGON_KEYS)
+    t.check_keys(GENERATOR_KEYS[kind])
+    if kind == "encounter":
+        return _parse_encounter(t, seed, types)
+    if kind == "lincoln":
+        return _parse_lincoln(t, seed, types)
+    return Generated(aircraft=_parse_polygon(t, seed, types))
+
+
+def _parse_polygon(t: _Table, seed: int, types: list[str]) -> tuple[AircraftSpec, ...]:
     if "n" not in t.data:
         raise t.error("n", f"missing; expected an integer in [2, {POLYGON_N_MAX}]")
     n = t.integer("n", 0, lo=2, hi=POLYGON_N_MAX)
@@ -536,6 +605,135 @@ def _parse_generator(t: _Table, seed: int, types: list[str]) -> tuple[AircraftSp
         seed=seed,
         type_name=type_name,
         equipage=equipage,
+    )
+
+
+def _dist(t: _Table, key: str, default: Dist, *, ok: _Range, unit: str, factor: float) -> Dist:
+    """A distribution at ``key``: a number (fixed), an array (a uniform choice among its
+    values) or ``{ min, max }`` (uniform), in the key's unit; returned in SI."""
+    if key not in t.data:
+        return default
+    v = t.data[key]
+    expected = f"a number, an array of numbers or {{ min, max }} ({ok.describe()} {unit})"
+    if isinstance(v, dict):
+        sub = t.sub(key)
+        sub.check_keys(DIST_KEYS)
+        lo = sub.number("min", ok=ok, unit=unit)
+        hi = sub.number("max", ok=ok, unit=unit)
+        if hi < lo:
+            raise sub.error("max", f"expected at least min ({lo:g}), got {hi:g}")
+        return Dist(lo * factor, hi * factor)
+    if isinstance(v, list):
+        if not v:
+            raise t.error(key, f"empty array; expected {expected}")
+        items = _Table(t.source, {str(j): x for j, x in enumerate(v)}, "")
+        values = []
+        for j in range(len(v)):
+            try:
+                values.append(items.number(str(j), ok=ok, unit=unit) * factor)
+            except InputError as exc:
+                raise t.error(f"{key}[{j}]", exc.message) from None
+        return Dist.of(values)
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        raise t.error(key, f"expected {expected}, got {v!r}")
+    return Dist.fixed(t.number(key, ok=ok, unit=unit) * factor)
+
+
+def _type_list(t: _Table, key: str, types: list[str], default: tuple[str, ...]) -> tuple[str, ...]:
+    if key not in t.data:
+        return default
+    raw = t.data[key]
+    if isinstance(raw, str):
+        raw = [raw]
+    if not isinstance(raw, list) or not raw:
+        raise t.error(key, f"expected a type name or a non-empty array of them, got {raw!r}")
+    items = _Table(t.source, {str(j): x for j, x in enumerate(raw)}, t.path(key))
+    return tuple(_aircraft_type(items, str(j), types) for j in range(len(raw)))
+
+
+def _fraction(t: _Table, key: str, default: float) -> float:
+    return t.number(key, default, ok=_Range(0.0, 1.0))
+
+
+def _parse_encounter(t: _Table, seed: int, types: list[str]) -> Generated:
+    d = EncounterParams()
+    alt = _Range(0.0, ALT_MAX_FT)
+    params = EncounterParams(
+        intruders=t.integer("intruders", d.intruders, lo=1, hi=INTRUDERS_MAX),
+        types=_type_list(t, "types", types, d.types),
+        alt_m=_dist(t, "alt_ft", d.alt_m, ok=alt, unit="ft", factor=FT),
+        crossing_rad=_dist(
+            t, "crossing_deg", d.crossing_rad, ok=_Range(0.0, 180.0), unit="deg", factor=DEG
+        ),
+        hmd_m=_dist(t, "hmd_nm", d.hmd_m, ok=_Range(0.0, 100.0), unit="NM", factor=NM),
+        vmd_m=_dist(t, "vmd_ft", d.vmd_m, ok=_Range(0.0, 20_000.0), unit="ft", factor=FT),
+        tcpa_s=_dist(
+            t, "tcpa_s", d.tcpa_s, ok=_Range(0.0, 7200.0, lo_open=True), unit="s", factor=1.0
+        ),
+        speed_mps=_dist(t, "speed_kt", d.speed_mps, ok=SPEED_KT, unit="kt", factor=KT),
+        vs_mps=_dist(
+            t,
+            "vs_fpm",
+            d.vs_mps,
+            ok=_Range(0.0, VS_MAX_FPM, lo_open=True),
+            unit="ft/min",
+            factor=FPM,
+        ),
+        level_fraction=_fraction(t, "level_fraction", d.level_fraction),
+        passive_fraction=_fraction(t, "passive_fraction", d.passive_fraction),
+        after_s=t.number("after_s", d.after_s, ok=POSITIVE, unit="s"),
+        vertical_after_s=t.number(
+            "vertical_after_s", d.vertical_after_s, ok=NON_NEGATIVE, unit="s"
+        ),
+        alt_min_m=t.number("alt_min_ft", d.alt_min_m / FT, ok=alt, unit="ft") * FT,
+        min_start_separation_m=t.number(
+            "min_start_separation_nm", d.min_start_separation_m / NM, ok=NON_NEGATIVE, unit="NM"
+        )
+        * NM,
+        max_draws=t.integer("max_draws", d.max_draws, lo=1, hi=MAX_DRAWS_MAX),
+    )
+    try:
+        enc = encounter(params, seed)
+    except ValueError as exc:
+        raise t.error(None, f"seed {seed}: {exc}") from None
+    return Generated(
+        aircraft=enc.aircraft,
+        duration_s=enc.duration_s,
+        weight=enc.weight,
+        notes=f"seed {seed}, draw {enc.draws}: {enc.describe()}",
+    )
+
+
+def _parse_lincoln(t: _Table, seed: int, types: list[str]) -> Generated:
+    from acas_fdm.encounters import lincoln
+
+    kwargs: dict[str, Any] = {}
+    if "layers" in t.data:
+        raw = t.array("layers")
+        if not raw or not all(isinstance(v, int) and not isinstance(v, bool) for v in raw):
+            raise t.error("layers", f"expected a non-empty array of layer numbers, got {raw!r}")
+        kwargs["layers"] = tuple(raw)
+    if "lead_s" in t.data:
+        kwargs["lead_s"] = t.number("lead_s", ok=NON_NEGATIVE, unit="s")
+    try:
+        enc = lincoln.lincoln_encounter(
+            seed=seed,
+            types=_type_list(t, "types", types, ("A320",)),
+            passive_fraction=_fraction(t, "passive_fraction", 0.0),
+            after_s=t.number("after_s", 300.0, ok=POSITIVE, unit="s"),
+            max_draws=t.integer("max_draws", 1000, lo=1, hi=MAX_DRAWS_MAX),
+            **kwargs,
+        )
+    except ValueError as exc:
+        raise t.error(None, f"seed {seed}: {exc}") from None
+    return Generated(
+        aircraft=tuple(enc.aircraft),
+        duration_s=enc.tca_s + t.number("after_s", 300.0, ok=POSITIVE, unit="s"),
+        weight=enc.weight,
+        notes=(
+            f"seed {seed}, draw {enc.draws}: Lincoln encounter, CPA at {enc.tca_s:.1f} s,"
+            f" HMD {enc.hmd_m / NM:.3f} NM, VMD {enc.vmd_m / FT:.0f} ft"
+        ),
     )
 
 
@@ -580,7 +778,30 @@ def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
         "seed": scenario.seed,
         "model": scenario.model.value,
         "resolver": scenario.logic.resolver.value,
+        "weight": scenario.weight,
         "reference": {"lat_deg": scenario.ref_lat_deg, "lon_deg": scenario.ref_lon_deg},
         "logic": logic,
         "aircraft": aircraft,
     }
+
+
+def dump_scenario(scenario: Scenario, path: str | Path) -> Path:
+    """Write ``scenario`` as a plain scenario file (generated traffic as its [[aircraft]]
+    list), which :func:`load_scenario` reads back as the same aircraft: how a drawn
+    encounter is kept, replayed and turned into a regression test."""
+    from acas_fdm.io.toml_write import dumps
+
+    path = Path(path)
+    doc = scenario_to_dict(scenario)
+    if scenario.notes and not doc["description"]:
+        doc["description"] = scenario.notes
+    source = scenario.source if scenario.source is not None else "(no file)"
+    header = f"Written by acas-fdm from {source}"
+    if scenario.notes:
+        header += f"\n{scenario.notes}"
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(dumps(doc, header), encoding="utf-8")
+    except OSError as exc:
+        raise InputError(path, None, f"cannot write the scenario file: {exc}") from None
+    return path

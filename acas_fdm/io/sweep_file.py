@@ -38,7 +38,7 @@ from pathlib import Path
 from typing import Any
 
 from acas_fdm.errors import InputError
-from acas_fdm.io.scenario_file import POLYGON_KEYS, logic_keys, parse_scenario
+from acas_fdm.io.scenario_file import GENERATOR_KEYS, logic_keys, parse_scenario
 from acas_fdm.logic.params import Resolver
 from acas_fdm.scenario import Model
 from acas_fdm.tomlfile import read_toml
@@ -229,8 +229,10 @@ def _range_values(source: Path, where: str, spec: Mapping[str, Any]) -> list[Val
 
 def _allowed_paths(base: Mapping[str, Any]) -> list[str]:
     paths = ["duration_s", "cycle_s", "reference.lat_deg", "reference.lon_deg"]
-    if "generator" in base:
-        paths += [f"generator.{k}" for k in POLYGON_KEYS if k != "kind"]
+    gen = base.get("generator")
+    if isinstance(gen, dict):
+        keys = GENERATOR_KEYS.get(str(gen.get("kind")), ())
+        paths += [f"generator.{k}" for k in keys if k != "kind"]
     paths += [f"logic.{k}" for k in logic_keys()]
     return paths
 
