@@ -109,10 +109,15 @@ class SeparationMonitor:
         self.min_dist_m = np.full((runs, m), np.inf)
         self.min_dist_time_s = np.full((runs, m), np.nan)
         self._prev_r: F64 | None = None  # the relative positions r1 of the last update
-        # Every pair twice, for the LoS and NMAC vertical limits.
-        self._iu2 = np.concatenate([self.iu, self.iu])
-        self._ju2 = np.concatenate([self.ju, self.ju])
-        self._limits = np.concatenate([np.full(m, params.v0_m), np.full(m, NMAC_V_M)])
+        # Min horizontal while vertically closer than 2 v0 (continuous): the pair never
+        # came near (nuisance: kept 2 h0 horizontally or 2 v0 vertically) when >= 2 h0.
+        self.min_h_2v0_m = np.full((runs, m), np.inf)
+        # Every pair three times, for the LoS, NMAC and 2 v0 vertical limits.
+        self._iu2 = np.concatenate([self.iu, self.iu, self.iu])
+        self._ju2 = np.concatenate([self.ju, self.ju, self.ju])
+        self._limits = np.concatenate(
+            [np.full(m, params.v0_m), np.full(m, NMAC_V_M), np.full(m, 2.0 * params.v0_m)]
+        )
         self._prev_t = 0.0
 
     def counts(self, run: int = 0) -> dict[str, int]:
@@ -138,6 +143,7 @@ class SeparationMonitor:
             "min_v_time_s",
             "min_dist_m",
             "min_dist_time_s",
+            "min_h_2v0_m",
         ):
             setattr(self, name, getattr(self, name)[keep])
         if self._prev_r is not None:
@@ -149,13 +155,14 @@ class SeparationMonitor:
         iu, ju = self.iu, self.ju
         p = self.params
         m = len(iu)
-        # LoS (v0) and NMAC (100 ft) in one pass: every pair twice (rows k and m + k),
-        # one vertical limit per row.
+        # LoS (v0), NMAC (100 ft) and 2 v0 in one pass: every pair three times (rows k,
+        # m + k, 2 m + k), one vertical limit per row.
         r1_both = pos_m[:, self._ju2] - pos_m[:, self._iu2]
         r0_both = r1_both if self._prev_r is None else self._prev_r
         t_prev = self._prev_t if self._prev_r is not None else time_s
         both_h, both_t = min_horizontal_while_vertical(r0_both, r1_both, self._limits)
-        los_h, nmac_h = both_h[:, :m], both_h[:, m:]
+        los_h, nmac_h = both_h[:, :m], both_h[:, m : 2 * m]
+        self.min_h_2v0_m = np.minimum(self.min_h_2v0_m, both_h[:, 2 * m :])
         t_los = both_t[:, :m]
         r1 = r1_both[:, :m]
         x1, y1, z1 = r1[..., 0], r1[..., 1], r1[..., 2]
@@ -165,7 +172,7 @@ class SeparationMonitor:
         dist = np.sqrt(hh1 + z1 * z1)
         z0_both = r0_both[..., 2]
         v_both = np.abs(z0_both + both_t * (r1_both[..., 2] - z0_both))
-        v_los, v_nmac = v_both[:, :m], v_both[:, m:]
+        v_los, v_nmac = v_both[:, :m], v_both[:, m : 2 * m]
 
         better = los_h < self.min_h_m
         self.min_h_m = np.where(better, los_h, self.min_h_m)

@@ -102,24 +102,32 @@ def _weighted_sum(
     return np.asarray(np.sum(np.where(mask, w, 0.0), axis=-1), dtype=np.float64)
 
 
-# Row-wise kernels (last axis = encounters); shared by the public functions and the
-# vectorised bootstrap.
-def _risk_ratio_rows(
-    eq: npt.NDArray[np.bool_], un: npt.NDArray[np.bool_], w: npt.NDArray[np.float64] | None
-) -> npt.NDArray[np.float64]:
-    return _ratio(_weighted_sum(eq, w), _weighted_sum(un, w))
+# Each statistic of this module is a ratio of weighted event sums; _TERMS gives the events
+# of its numerator and denominator. The public functions and the vectorised bootstrap share it.
+def _terms_risk(
+    eq: npt.NDArray[np.bool_], un: npt.NDArray[np.bool_]
+) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.bool_]]:
+    return eq, un
 
 
-def _induced_rows(
-    eq: npt.NDArray[np.bool_], un: npt.NDArray[np.bool_], w: npt.NDArray[np.float64] | None
-) -> npt.NDArray[np.float64]:
-    return _ratio(_weighted_sum(eq & ~un, w), _weighted_sum(un, w))
+def _terms_induced(
+    eq: npt.NDArray[np.bool_], un: npt.NDArray[np.bool_]
+) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.bool_]]:
+    return eq & ~un, un
 
 
-def _unresolved_rows(
-    eq: npt.NDArray[np.bool_], un: npt.NDArray[np.bool_], w: npt.NDArray[np.float64] | None
-) -> npt.NDArray[np.float64]:
-    return _ratio(_weighted_sum(eq & un, w), _weighted_sum(un, w))
+def _terms_unresolved(
+    eq: npt.NDArray[np.bool_], un: npt.NDArray[np.bool_]
+) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.bool_]]:
+    return eq & un, un
+
+
+def _ratio_of_sums(
+    terms: tuple[npt.NDArray[np.bool_], npt.NDArray[np.bool_]],
+    w: npt.NDArray[np.float64] | None,
+) -> float:
+    num, den = terms
+    return float(_ratio(_weighted_sum(num, w), _weighted_sum(den, w)))
 
 
 def risk_ratio(
@@ -132,7 +140,7 @@ def risk_ratio(
     per-encounter weights, None for all equal. Raises ValueError on mismatched lengths.
     """
     eq, un, w = _pair(event_equipped, event_unequipped, weights)
-    return float(_risk_ratio_rows(eq, un, w))
+    return _ratio_of_sums(_terms_risk(eq, un), w)
 
 
 def induced_risk(
@@ -147,7 +155,7 @@ def induced_risk(
     risk ratio (``risk_ratio = induced_risk + unresolved_risk``).
     """
     eq, un, w = _pair(event_equipped, event_unequipped, weights)
-    return float(_induced_rows(eq, un, w))
+    return _ratio_of_sums(_terms_induced(eq, un), w)
 
 
 def unresolved_risk(
@@ -156,13 +164,13 @@ def unresolved_risk(
     """Unresolved risk ``sum(w * e_eq * e_un) / sum(w * e_un)``: the share of unequipped
     events the system failed to remove (``risk_ratio - induced_risk``); NaN when undefined."""
     eq, un, w = _pair(event_equipped, event_unequipped, weights)
-    return float(_unresolved_rows(eq, un, w))
+    return _ratio_of_sums(_terms_unresolved(eq, un), w)
 
 
-_ROW_KERNELS: dict[Callable[..., float], Callable[..., npt.NDArray[np.float64]]] = {
-    risk_ratio: _risk_ratio_rows,
-    induced_risk: _induced_rows,
-    unresolved_risk: _unresolved_rows,
+_TERMS: dict[Callable[..., float], Callable[..., tuple[npt.NDArray[np.bool_], ...]]] = {
+    risk_ratio: _terms_risk,
+    induced_risk: _terms_induced,
+    unresolved_risk: _terms_unresolved,
 }
 
 
@@ -206,12 +214,16 @@ def bootstrap_ci(
     if n == 0:
         return (float("nan"), float("nan"))
 
-    kernel = _ROW_KERNELS.get(statistic)
-    if kernel is not None:
+    terms = _TERMS.get(statistic)
+    per_encounter: list[npt.NDArray[np.float64]] = []
+    if terms is not None:
+        # A ratio of weighted sums: each replicate is sum(num[idx]) / sum(den[idx]) with
+        # the per-encounter weighted events num, den; one gather per term, no bool arrays.
         if len(data) != 2:
             raise ValueError(f"{statistic.__name__} takes two event arrays, got {len(data)}")
         eq, un, _ = _pair(data[0], data[1], None)
-        data = [eq, un]
+        for mask in terms(eq, un):
+            per_encounter.append(mask.astype(np.float64) if w is None else np.where(mask, w, 0.0))
 
     rng = np.random.default_rng(seed)
     chunk = max(1, _CHUNK_ELEMENTS // n)
@@ -219,10 +231,11 @@ def bootstrap_ci(
     for start in range(0, n_boot, chunk):
         stop = min(start + chunk, n_boot)
         idx = rng.integers(0, n, size=(stop - start, n))
-        w_rs = None if w is None else w[idx]
-        if kernel is not None:
-            reps[start:stop] = kernel(data[0][idx], data[1][idx], w_rs)
+        if per_encounter:
+            num, den = (np.sum(x[idx], axis=-1) for x in per_encounter)
+            reps[start:stop] = _ratio(num, den)
         else:
+            w_rs = None if w is None else w[idx]
             for k in range(stop - start):
                 reps[start + k] = statistic(
                     *(a[idx[k]] for a in data), None if w_rs is None else w_rs[k]

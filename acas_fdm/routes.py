@@ -55,6 +55,13 @@ class Routes:
         seg = np.linalg.norm(np.diff(legs, axis=1), axis=-1)
         mask = np.arange(m)[None, :] < self.count[:, None]
         self.planned_length_m = (seg * mask).sum(axis=1)
+        # The planned path over the ground, for the cross-track deviation: segment k from
+        # legs[:, k] to legs[:, k + 1] (k < count), the final one continued as a ray (the
+        # aircraft flies on along its final course).
+        self.seg_a = legs[:, :-1].copy()
+        self.seg_d = np.diff(legs, axis=1)
+        self.seg_ok = mask
+        self.seg_ray = np.arange(m)[None, :] == (self.count - 1)[:, None]
 
     def keep(self, rows: NDArray[np.intp]) -> None:
         """Keep only the aircraft ``rows`` (the runs of a batch still flying)."""
@@ -73,10 +80,26 @@ class Routes:
             "hold_alt",
             "alt_plan",
             "planned_length_m",
+            "seg_a",
+            "seg_d",
+            "seg_ok",
+            "seg_ray",
         ):
             setattr(self, name, getattr(self, name)[rows])
         self.rows = np.arange(len(self.idx))
         self._plan = None
+
+    def cross_track_m(self, pos_m: F64) -> F64:
+        """Horizontal distance of each aircraft from its planned path (start, waypoints,
+        then on along the final course): how far the avoidance moved it laterally."""
+        rel = pos_m[:, None, :2] - self.seg_a
+        dd = np.einsum("nkj,nkj->nk", self.seg_d, self.seg_d)
+        f = np.einsum("nkj,nkj->nk", rel, self.seg_d) / np.where(dd > 0.0, dd, 1.0)
+        f = np.maximum(f, 0.0)
+        f = np.where(self.seg_ray, f, np.minimum(f, 1.0))
+        off = rel - f[..., None] * self.seg_d
+        dist = np.sqrt(np.einsum("nkj,nkj->nk", off, off))
+        return np.min(np.where(self.seg_ok, dist, np.inf), axis=1, initial=np.inf)
 
     def target(self) -> F64:
         k = np.minimum(self.idx, self.last)

@@ -54,6 +54,7 @@ class AircraftSummary:
     max_abs_n_minus_1: float
     max_vs_fpm: float
     max_alt_dev_ft: float
+    max_xtrack_nm: float  # largest horizontal distance from the planned path
     avoiding_s: float
 
 
@@ -72,6 +73,8 @@ class RunResult:
     conflicts: int  # protection-volume entries (the paper's "conflicts")
     conflict_pairs: int
     min_sep_nm: float  # min horizontal separation while vertically within v0
+    min_h_2v0_nm: float = float("inf")  # min horizontal separation while within 2 v0
+    weight: float = 1.0  # the scenario's (encounter sets)
     aircraft: list[AircraftSummary] = field(default_factory=list)
     events: list[Event] = field(default_factory=list)
     out_dir: Path | None = None
@@ -93,6 +96,10 @@ class RunResult:
     @property
     def max_alt_dev_ft(self) -> float:
         return max((a.max_alt_dev_ft for a in self.aircraft), default=0.0)
+
+    @property
+    def max_xtrack_nm(self) -> float:
+        return max((a.max_xtrack_nm for a in self.aircraft), default=0.0)
 
 
 def make_dynamics(model: Model, frame: LocalFrame, workers: int = 1) -> Dynamics:
@@ -316,6 +323,7 @@ def run_batch(
                 stats.max_alt_dev = np.maximum(
                     stats.max_alt_dev, np.abs(state.pos_m[:, 2] - routes.alt_plan)
                 )
+                stats.max_xtrack = np.maximum(stats.max_xtrack, routes.cross_track_m(state.pos_m))
                 ending = last_cycle[active] == k
                 f = avo.force.reshape(n_act * n, 3)
                 avoiding = f[:, 0] * f[:, 0] + f[:, 1] * f[:, 1] + f[:, 2] * f[:, 2] > 0.0
@@ -393,6 +401,7 @@ class _Stats:
     max_dn: F64
     max_vs: F64
     max_alt_dev: F64
+    max_xtrack: F64
     avoiding_s: F64
 
     def __init__(self, rows: int) -> None:
@@ -402,6 +411,7 @@ class _Stats:
         self.max_dn = np.zeros(rows)
         self.max_vs = np.zeros(rows)
         self.max_alt_dev = np.zeros(rows)
+        self.max_xtrack = np.zeros(rows)
         self.avoiding_s = np.zeros(rows)
 
     def keep(self, rows: NDArray[np.intp]) -> None:
@@ -464,6 +474,8 @@ def _result(
         conflicts=counts["protection"],
         conflict_pairs=monitor.pairs_in_state("protection", pos),
         min_sep_nm=float(np.min(monitor.min_h_m[pos], initial=np.inf)) / NM,
+        min_h_2v0_nm=float(np.min(monitor.min_h_2v0_m[pos], initial=np.inf)) / NM,
+        weight=scenario.weight,
         events=list(monitor.events[pos]),
         out_dir=out_dir,
     )
@@ -475,6 +487,7 @@ def _result(
     max_dn = stats.max_dn[rows]
     max_vs = stats.max_vs[rows]
     max_alt_dev = stats.max_alt_dev[rows]
+    max_xtrack = stats.max_xtrack[rows]
     avoiding_s = stats.avoiding_s[rows]
     for i, s in enumerate(scenario.aircraft):
         planned = float(planned_m[i])
@@ -492,6 +505,7 @@ def _result(
                 max_abs_n_minus_1=float(max_dn[i]),
                 max_vs_fpm=float(max_vs[i] / FPM),
                 max_alt_dev_ft=float(max_alt_dev[i] / FT),
+                max_xtrack_nm=float(max_xtrack[i] / NM),
                 avoiding_s=float(avoiding_s[i]),
             )
         )
@@ -616,6 +630,7 @@ SUMMARY_COLUMNS = [
     "max_abs_n_minus_1",
     "max_vs_fpm",
     "max_alt_dev_ft",
+    "max_xtrack_nm",
     "avoiding_s",
     "status",
 ]
@@ -666,6 +681,7 @@ def _write_tables(
             fmt(a.max_abs_n_minus_1, 4),
             fmt(a.max_vs_fpm, 1),
             fmt(a.max_alt_dev_ft, 1),
+            fmt(a.max_xtrack_nm, 3),
             fmt(a.avoiding_s, 1),
             result.status,
         ]
@@ -687,6 +703,8 @@ def _write_tables(
         ["conflicts", str(result.conflicts)],
         ["conflict_pairs", str(result.conflict_pairs)],
         ["min_sep_nm", fmt(result.min_sep_nm, 4)],
+        ["min_h_2v0_nm", fmt(result.min_h_2v0_nm, 4)],
+        ["weight", repr(result.weight)],
         ["mean_deviation_pct", fmt(result.mean_deviation_pct, 3)],
         ["not_reached", str(result.not_reached)],
     ]

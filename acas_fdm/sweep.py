@@ -58,6 +58,9 @@ METRIC_COLUMNS = (
     "max_deviation_pct",
     "not_reached",
     "max_alt_dev_ft",
+    "max_xtrack_nm",
+    "min_h_2v0_nm",
+    "weight",
     "simulated_s",
     "wall_s",
 )
@@ -137,6 +140,9 @@ def _metrics(row: Row, result: RunResult) -> Row:
         max_deviation_pct=_num(result.max_deviation_pct),
         not_reached=_num(result.not_reached),
         max_alt_dev_ft=_num(result.max_alt_dev_ft),
+        max_xtrack_nm=_num(result.max_xtrack_nm),
+        min_h_2v0_nm=_num(result.min_h_2v0_nm),
+        weight=repr(float(result.weight)),
         simulated_s=_num(result.simulated_s),
     )
     return row

@@ -217,6 +217,27 @@ def test_bootstrap_vectorised_equals_per_replicate() -> None:
             np.testing.assert_allclose(got, want, rtol=1e-12)
 
 
+def test_bootstrap_equals_explicit_resampling_loop() -> None:
+    # Reference: one index draw of n per replicate from the seeded generator, the same
+    # indices for events and weights, NaN replicates dropped, percentile quantiles. n is
+    # large enough that bootstrap_ci draws the replicates in several chunks.
+    n, n_boot = 20_000, 450
+    eq, un, w = _synthetic(n, 9)
+    un[:] = False
+    un[:40] = True
+    eq = np.where(w > 1.5, un | eq, eq & ~un)  # events correlated with the weights
+    rng = np.random.default_rng(11)
+    reps = []
+    for _ in range(n_boot):
+        i = rng.integers(0, n, size=n)
+        d = np.sum(w[i] * un[i])
+        reps.append(np.sum(w[i] * eq[i]) / d if d > 0 else np.nan)
+    r = np.asarray(reps)
+    want = np.quantile(r[~np.isnan(r)], [0.05, 0.95])
+    got = bootstrap_ci(risk_ratio, (eq, un), w, n_boot=n_boot, level=0.90, seed=11)
+    np.testing.assert_allclose(got, want, rtol=1e-9)
+
+
 def test_bootstrap_ci_contains_estimate_and_matches_normal_width() -> None:
     eq, un, w = _synthetic(2000, 5)
     rr = risk_ratio(eq, un, w)

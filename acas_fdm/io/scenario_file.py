@@ -13,6 +13,8 @@ what was expected; an altitude above the type's ceiling (``ceiling_ft`` of its
     seed = 1                 # default 0
     model = "jsbsim"         # "jsbsim" (default) | "pointmass"
     resolver = "sff"         # "sff" (default) | "repulsive" | "none"
+    weight = 1.0             # the encounter's weight in a set (default 1)
+    notes = "..."            # what a generator drew (written by --dump)
     [reference]              # optional: lat_deg, lon_deg of the frame origin
     [logic]                  # every LogicParams field, unit suffix at the edge (LOGIC_KEYS)
     [[aircraft]]             # id, type, equipage, address, x_nm, y_nm, alt_ft, heading_deg,
@@ -144,6 +146,7 @@ TOP_KEYS = (
     "model",
     "resolver",
     "weight",
+    "notes",
     "reference",
     "logic",
     "aircraft",
@@ -353,6 +356,7 @@ def parse_scenario(data: Mapping[str, Any], source: Path, name_default: str) -> 
     model = top.enum("model", Model, Model.JSBSIM)
     resolver = top.enum("resolver", Resolver, Resolver.SFF)
     weight = top.number("weight", 1.0, ok=POSITIVE)
+    notes = top.string("notes", "")
 
     ref_lat_deg, ref_lon_deg = _DEFAULTS["ref_lat_deg"], _DEFAULTS["ref_lon_deg"]
     if "reference" in data:
@@ -399,7 +403,7 @@ def parse_scenario(data: Mapping[str, Any], source: Path, name_default: str) -> 
         logic=logic,
         aircraft=aircraft,
         weight=generated.weight if has_generator else weight,
-        notes=generated.notes,
+        notes=generated.notes if has_generator else notes,
     )
 
 
@@ -779,6 +783,7 @@ def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
         "model": scenario.model.value,
         "resolver": scenario.logic.resolver.value,
         "weight": scenario.weight,
+        "notes": scenario.notes,
         "reference": {"lat_deg": scenario.ref_lat_deg, "lon_deg": scenario.ref_lon_deg},
         "logic": logic,
         "aircraft": aircraft,
@@ -793,8 +798,6 @@ def dump_scenario(scenario: Scenario, path: str | Path) -> Path:
 
     path = Path(path)
     doc = scenario_to_dict(scenario)
-    if scenario.notes and not doc["description"]:
-        doc["description"] = scenario.notes
     source = scenario.source if scenario.source is not None else "(no file)"
     header = f"Written by acas-fdm from {source}"
     if scenario.notes:
