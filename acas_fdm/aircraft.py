@@ -6,6 +6,7 @@ key names, converted to SI here) and, for the 6-DOF model, the autopilot gains.
 
 from __future__ import annotations
 
+import itertools
 import os
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -61,12 +62,36 @@ SI_NAMES = {
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
+class Performance:
+    """Steady vertical speeds the type holds by altitude (``[performance]``, SI): what the
+    encounter generators may draw. Linear between the tabulated altitudes, constant beyond."""
+
+    alt_m: tuple[float, ...]
+    climb_mps: tuple[float, ...]  # largest steady climb rate (>= 0)
+    descent_mps: tuple[float, ...]  # largest steady descent rate (>= 0, a magnitude)
+
+    def climb_max_mps(self, alt_m: float) -> float:
+        import numpy as np
+
+        return float(np.interp(alt_m, self.alt_m, self.climb_mps))
+
+    def descent_max_mps(self, alt_m: float) -> float:
+        import numpy as np
+
+        return float(np.interp(alt_m, self.alt_m, self.descent_mps))
+
+
+PERFORMANCE_KEYS = ("alt_ft", "climb_fpm", "descent_fpm")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
 class AircraftType:
     name: str
     description: str
     jsbsim_model: str
     envelope: Envelope
     autopilot: dict[str, Any] = field(default_factory=dict)
+    performance: Performance | None = None
     path: Path = Path()
 
 
@@ -86,7 +111,7 @@ def load_type(name: str) -> AircraftType:
 
 def parse_type_file(path: Path) -> AircraftType:
     data = read_toml(path)
-    allowed = {"name", "description", "jsbsim", "envelope", "autopilot"}
+    allowed = {"name", "description", "jsbsim", "envelope", "autopilot", "performance"}
     for key in data:
         if key not in allowed:
             raise InputError(path, key, f"unknown key; expected one of {sorted(allowed)}")
@@ -123,11 +148,50 @@ def parse_type_file(path: Path) -> AircraftType:
     autopilot = data.get("autopilot", {})
     if not isinstance(autopilot, dict):
         raise InputError(path, "autopilot", "expected a table")
+    performance = _performance(path, data["performance"]) if "performance" in data else None
     return AircraftType(
         name=str(data.get("name", path.stem)),
         description=str(data.get("description", "")),
         jsbsim_model=str(jsb.get("model", path.stem)),
         envelope=Envelope(**values),
         autopilot=dict(autopilot),
+        performance=performance,
         path=path,
+    )
+
+
+def _performance(path: Path, raw: Any) -> Performance:
+    if not isinstance(raw, dict):
+        raise InputError(path, "performance", "expected a table")
+    for key in raw:
+        if key not in PERFORMANCE_KEYS:
+            raise InputError(
+                path, f"performance.{key}", f"unknown key; expected {list(PERFORMANCE_KEYS)}"
+            )
+    arrays: dict[str, list[float]] = {}
+    for key in PERFORMANCE_KEYS:
+        v = raw.get(key)
+        if (
+            not isinstance(v, list)
+            or not v
+            or not all(isinstance(x, int | float) and not isinstance(x, bool) for x in v)
+        ):
+            raise InputError(
+                path, f"performance.{key}", f"expected a non-empty array of numbers, got {v!r}"
+            )
+        if key != "alt_ft" and any(x < 0 for x in v):
+            raise InputError(path, f"performance.{key}", "expected rates >= 0 (magnitudes)")
+        arrays[key] = [float(x) for x in v]
+    alts = arrays["alt_ft"]
+    if any(b <= a for a, b in itertools.pairwise(alts)):
+        raise InputError(path, "performance.alt_ft", "expected increasing altitudes")
+    for key in ("climb_fpm", "descent_fpm"):
+        if len(arrays[key]) != len(alts):
+            raise InputError(
+                path, f"performance.{key}", f"expected {len(alts)} values, one per alt_ft"
+            )
+    return Performance(
+        alt_m=tuple(a * FT for a in alts),
+        climb_mps=tuple(c * FPM for c in arrays["climb_fpm"]),
+        descent_mps=tuple(d * FPM for d in arrays["descent_fpm"]),
     )

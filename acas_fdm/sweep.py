@@ -10,6 +10,10 @@ Outputs in the sweep's folder:
   the batch's wall time.
 - ``cells.csv``: per grid cell, aggregates over seeds (means and 95 % confidence intervals).
 - ``fig11-<config>[-<model>-<resolver>].png``: the paper's Figure 11 per configuration.
+- ``risk.csv`` and ``risk.png`` for an encounter set (the base scenario's generator is
+  ``encounter`` or ``lincoln``, one encounter per seed, ``none`` among the resolvers): the
+  risk ratios, induced risk and nuisance of each resolver against the unequipped runs
+  (:mod:`acas_fdm.io.risk_file`).
 
 The sweep-file format is described in :mod:`acas_fdm.io.sweep_file`.
 """
@@ -64,11 +68,18 @@ METRIC_COLUMNS = (
     "simulated_s",
     "wall_s",
 )
-MAX_BATCH = 32  # point-mass runs per batch at most
+MAX_BATCH = 512  # point-mass runs per batch at most
+# ... and aircraft per batch at most, when the batch size is automatic: 512 runs of a
+# two-aircraft encounter, 64 of a 16-aircraft polygon (the per-cycle Python overhead is
+# shared by the whole batch; measured: 83 ms per encounter run in batches of 32, 18 ms in
+# batches of 512).
+MAX_BATCH_AIRCRAFT = 1024
 STATUS_OK = "ok"
 STATUS_FAILED = "failed"
 RUNS_FILE = "runs.csv"
 CELLS_FILE = "cells.csv"
+RISK_FILE = "risk.csv"
+ENCOUNTER_KINDS = ("encounter", "lincoln")
 
 Row = dict[str, str]
 _IN_POOL_WORKER = False  # set in local worker processes by _worker_init
@@ -210,11 +221,13 @@ def execute_batch(tasks: Sequence[RunTask]) -> list[Row]:
     return rows
 
 
-def batches(tasks: Sequence[RunTask], size: int) -> list[list[RunTask]]:
-    """The tasks in batches of at most ``size`` runs that can fly together: point-mass
-    runs that differ only in their seed and detection range, in grid order within a
-    batch; every other run alone. Largest batches (by aircraft) first, so that the
-    workers finish together."""
+def batches(
+    tasks: Sequence[RunTask], size: int, max_aircraft: int | None = None
+) -> list[list[RunTask]]:
+    """The tasks in batches of at most ``size`` runs (and ``max_aircraft`` aircraft, if
+    given) that can fly together: point-mass runs that differ only in their seed and
+    detection range, in grid order within a batch; every other run alone. Largest batches
+    (by aircraft) first, so that the workers finish together."""
     groups: dict[str, list[RunTask]] = {}
     out: list[list[RunTask]] = []
     for task in tasks:
@@ -228,7 +241,8 @@ def batches(tasks: Sequence[RunTask], size: int) -> list[list[RunTask]]:
             logic.pop("range_nm", None)
         groups.setdefault(repr(sorted(doc.items())), []).append(task)
     for group in groups.values():
-        out += [group[i : i + size] for i in range(0, len(group), size)]
+        k = size if max_aircraft is None else min(size, max(1, max_aircraft // _aircraft(group[0])))
+        out += [group[i : i + k] for i in range(0, len(group), k)]
     return sorted(out, key=lambda b: -len(b) * _aircraft(b[0]))
 
 
@@ -237,6 +251,9 @@ def _aircraft(task: RunTask) -> int:
     gen = task.document.get("generator")
     if isinstance(gen, dict) and isinstance(gen.get("n"), int):
         return int(gen["n"])
+    if isinstance(gen, dict) and gen.get("kind") in ENCOUNTER_KINDS:
+        intruders = gen.get("intruders", 1)
+        return 1 + (intruders if isinstance(intruders, int) else 1)
     aircraft = task.document.get("aircraft")
     return len(aircraft) if isinstance(aircraft, list) else 1
 
@@ -566,7 +583,7 @@ def run_sweep(
         sys.stderr if progress else None,
     )
     size = batch if batch is not None else batch_size(len(todo), n_workers)
-    work = batches(todo, size)
+    work = batches(todo, size, None if batch is not None else MAX_BATCH_AIRCRAFT)
     appender = _Appender(runs_path, columns)
     try:
         rows = _run_dask(work, scheduler) if scheduler else _run_local(work, n_workers)
@@ -593,9 +610,41 @@ def run_sweep(
             runs[p.column] = pd.to_numeric(runs[p.column])
     cell_df = cells(runs, spec)
     cell_df.to_csv(out / CELLS_FILE, index=False, float_format="%.6g")
+    risk_df = risk(runs, spec, tasks)
+    if risk_df is not None:
+        risk_df.to_csv(out / RISK_FILE, index=False, float_format="%.6g")
     if plot if plot is not None else spec.plot:
         _plots(cell_df, spec, out)
+        if risk_df is not None and not risk_df.empty:
+            from acas_fdm.io.plots_sweep import risk_plot
+
+            risk_plot(risk_df, runs, path=out / "risk.png", title=f"{spec.name}: safety")
     return runs
+
+
+def is_encounter_sweep(spec: SweepSpec) -> bool:
+    """An encounter set (one encounter per seed) judged against its unequipped runs: the
+    base scenario draws its aircraft from an encounter generator and the resolvers include
+    ``none`` and at least one other."""
+    gen = spec.base.get("generator")
+    kind = gen.get("kind") if isinstance(gen, dict) else None
+    return kind in ENCOUNTER_KINDS and "none" in spec.resolvers and len(spec.resolvers) > 1
+
+
+def risk(runs: pd.DataFrame, spec: SweepSpec, tasks: Sequence[RunTask]) -> pd.DataFrame | None:
+    """risk.csv of an encounter sweep (:mod:`acas_fdm.io.risk_file`), None for any other."""
+    if not is_encounter_sweep(spec):
+        return None
+    from acas_fdm.io.risk_file import risk_table
+    from acas_fdm.io.scenario_file import parse_scenario
+    from acas_fdm.units import NM
+
+    h0_nm: dict[str, float] = {}
+    for task in tasks:
+        if task.config not in h0_nm:
+            sc = parse_scenario(task.document, Path(task.source), task.name)
+            h0_nm[task.config] = sc.logic.h0_m / NM
+    return risk_table(runs, spec.columns, h0_nm)
 
 
 # --- command line -----------------------------------------------------------------------
@@ -632,7 +681,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         metavar="RUNS",
         help="point-mass runs flown together as one vectorised state (default: automatic, "
-        f"at most {MAX_BATCH}; 1: every run alone)",
+        f"at most {MAX_BATCH} runs and {MAX_BATCH_AIRCRAFT} aircraft; 1: every run alone)",
     )
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 

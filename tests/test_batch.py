@@ -138,8 +138,15 @@ def test_sweep_batches_group_point_mass_runs_only() -> None:
     assert dict(work[0][0].params)["n"] == 16  # the most costly first
     jsbsim = [replace(t, model="jsbsim") for t in tasks[:5]]
     assert sweep.batches(jsbsim, 32) == [[t] for t in jsbsim]
-    assert sweep.batch_size(2480, 2) == sweep.MAX_BATCH
+    assert sweep.batch_size(2480, 2) == 310
+    assert sweep.batch_size(100_000, 2) == sweep.MAX_BATCH
     assert sweep.batch_size(16, 2) == 2
+    # Automatic sizes also cap the aircraft per batch: 64 runs of 16 aircraft, 256 of 2.
+    capped = sweep.batches(tasks, 512, 1024)
+    for b in capped:
+        n = dict(b[0].params)["n"]
+        assert len(b) <= 1024 // n
+    assert max(len(b) for b in capped) == 310  # n = 2: 31 ranges x 10 seeds, one batch
 
 
 def test_sweep_rows_batched_and_alone_are_identical() -> None:

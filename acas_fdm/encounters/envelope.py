@@ -8,8 +8,9 @@ from acas_fdm.atmosphere import cas_to_tas, speed_of_sound
 from acas_fdm.dynamics.base import Envelope
 
 # Margin kept inside the CAS/Mach limits, so that a drawn speed also trims on JSBSim and
-# leaves the guidance room to accelerate: 5 % of the speed range at each end.
-SPEED_MARGIN = 0.05
+# leaves the guidance room to accelerate: 15 % of the speed range at each end (the slowest
+# speeds of the envelope cannot hold a climb at altitude, measured by tools/trim_envelope.py).
+SPEED_MARGIN = 0.15
 
 
 def tas_range_mps(

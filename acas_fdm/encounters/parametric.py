@@ -29,9 +29,11 @@ encounter; the capture law's slow-down starts after the CPA as long as
 Rejected and drawn again (up to ``max_draws``): a pair starting closer than
 ``min_start_separation_m`` horizontally (with less than 2 v0 vertically: it would start in
 conflict), an altitude below ``alt_min_m`` or above a type's ceiling (less
-``ceiling_margin_m``), a relative velocity below 1 m/s (no CPA), no speed inside the
-envelope. The acceptance ratio conditions the distribution: :attr:`Encounter.draws` says
-how many draws it took.
+``ceiling_margin_m``), a vertical speed the type cannot hold steadily at the altitudes
+it flies (90 % of its ``[performance]`` table, measured on JSBSim by
+``tools/trim_envelope.py``: so every draw also trims), a relative velocity below 1 m/s (no
+CPA), no speed inside the envelope. The acceptance ratio conditions the distribution:
+:attr:`Encounter.draws` says how many draws it took.
 """
 
 from __future__ import annotations
@@ -194,6 +196,26 @@ def _vs(params: EncounterParams, rng: np.random.Generator) -> float:
     return 0.0 if level else vs
 
 
+PERFORMANCE_MARGIN = 0.9  # share of the type's tabulated steady vertical speed drawn at most
+
+
+def vs_ok(type_name: str, vs_mps: float, alt_lo_m: float, alt_hi_m: float) -> bool:
+    """Whether the type holds ``vs_mps`` steadily at every altitude between the two (its
+    ``[performance]`` table, 90 % of it; the envelope's limits without a table)."""
+    t = load_type(type_name)
+    env = t.envelope
+    if not env.vs_min_mps <= vs_mps <= env.vs_max_mps:
+        return False
+    if vs_mps == 0.0 or t.performance is None:
+        return True
+    perf = t.performance
+    for alt in np.linspace(alt_lo_m, alt_hi_m, 9):
+        limit = perf.climb_max_mps(alt) if vs_mps > 0.0 else perf.descent_max_mps(alt)
+        if abs(vs_mps) > PERFORMANCE_MARGIN * limit:
+            return False
+    return True
+
+
 def _alt_ok(params: EncounterParams, type_name: str, alts_m: Sequence[float]) -> bool:
     ceiling = load_type(type_name).envelope.ceiling_m - params.ceiling_margin_m
     return all(params.alt_min_m <= a <= ceiling for a in alts_m)
@@ -226,6 +248,8 @@ def _draw(
     own_alts = [alt0 - vs[0] * t_ref, alt0, alt0 + vs[0] * (t_end - t_ref)]
     if not _alt_ok(p, types[0], own_alts):
         return "own altitude out of range"
+    if not vs_ok(types[0], vs[0], min(own_alts), max(own_alts)):
+        return f"the {types[0]} cannot hold that vertical speed"
     v0 = _speed(p.speed_mps, types[0], own_alts, float(u_speed[0]), rng)
     if v0 is None:
         return f"no speed of the range inside the {types[0]} envelope"
@@ -238,6 +262,8 @@ def _draw(
         alts = [alt_c - vs[j + 1] * tcpa[j], alt_c, alt_c + vs[j + 1] * (t_end - tcpa[j])]
         if not _alt_ok(p, types[j + 1], alts):
             return "intruder altitude out of range"
+        if not vs_ok(types[j + 1], vs[j + 1], min(alts), max(alts)):
+            return f"the {types[j + 1]} cannot hold that vertical speed"
         vj = _speed(p.speed_mps, types[j + 1], alts, float(u_speed[j + 1]), rng)
         if vj is None:
             return f"no speed of the range inside the {types[j + 1]} envelope"

@@ -40,3 +40,54 @@ def figure11(cells: pd.DataFrame, *, x: str, curve: str | None, path: Path, titl
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def risk_plot(risk_df: pd.DataFrame, runs: pd.DataFrame, *, path: Path, title: str) -> None:
+    """An encounter sweep at a glance: LoS and NMAC risk ratios with their 95 % intervals
+    per resolver (and configuration / model), and the distributions (empirical CDFs over
+    encounters) of the lateral and vertical burden: the largest distance from the planned
+    path and the largest altitude deviation from the planned profile."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    fig, axes = plt.subplots(1, 3, figsize=(16, 4.8), constrained_layout=True)
+    ax = axes[0]
+    labels = [
+        f"{r.resolver}\n{r.config}, {r.model}" if len(risk_df) > 1 else str(r.resolver)
+        for r in risk_df.itertuples()
+    ]
+    xs = np.arange(len(risk_df))
+    for off, kind, color in ((-0.17, "los", "tab:blue"), (0.17, "nmac", "tab:red")):
+        val = risk_df[f"{kind}_risk_ratio"].astype(float).to_numpy()
+        lo = risk_df[f"{kind}_risk_ratio_ci95_low"].astype(float).to_numpy()
+        hi = risk_df[f"{kind}_risk_ratio_ci95_high"].astype(float).to_numpy()
+        err = np.vstack([np.nan_to_num(val - lo), np.nan_to_num(hi - val)])
+        ax.bar(xs + off, val, width=0.34, color=color, label=f"{kind.upper()} risk ratio")
+        ax.errorbar(xs + off, val, yerr=err, fmt="none", ecolor="k", capsize=4)
+    ax.axhline(1.0, color="grey", lw=0.8, ls="--")
+    ax.set_xticks(xs, labels)
+    ax.set_ylabel("risk ratio (equipped / unequipped), 95 % CI")
+    ax.legend()
+    ax.grid(True, axis="y", alpha=0.3)
+    for ax, col, label in (
+        (axes[1], "max_xtrack_nm", "largest distance from the planned path (NM)"),
+        (axes[2], "max_alt_dev_ft", "largest altitude deviation from the plan (ft)"),
+    ):
+        ok = runs[runs["status"] == "ok"]
+        for key, g in ok.groupby(["config", "model", "resolver"], sort=False):
+            v = np.sort(pd.to_numeric(g[col], errors="coerce").dropna().to_numpy())
+            if len(v) == 0:
+                continue
+            name = key[2] if len(risk_df) <= 1 else " ".join(str(k) for k in key)
+            ax.step(v, np.arange(1, len(v) + 1) / len(v), where="post", label=name)
+        ax.set_xlabel(label)
+        ax.set_ylabel("share of encounters")
+        ax.grid(True, alpha=0.3)
+        ax.legend()
+    fig.suptitle(title)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -651,18 +651,45 @@ def _type_list(t: _Table, key: str, types: list[str], default: tuple[str, ...]) 
         raw = [raw]
     if not isinstance(raw, list) or not raw:
         raise t.error(key, f"expected a type name or a non-empty array of them, got {raw!r}")
-    items = _Table(t.source, {str(j): x for j, x in enumerate(raw)}, t.path(key))
-    return tuple(_aircraft_type(items, str(j), types) for j in range(len(raw)))
+    items = _Table(t.source, {str(j): x for j, x in enumerate(raw)}, "")
+    out = []
+    for j in range(len(raw)):
+        try:
+            out.append(_aircraft_type(items, str(j), types))
+        except InputError as exc:
+            raise t.error(f"{key}[{j}]", exc.message) from None
+    return tuple(out)
 
 
 def _fraction(t: _Table, key: str, default: float) -> float:
     return t.number(key, default, ok=_Range(0.0, 1.0))
 
 
+def encounter_params(generator: Mapping[str, Any], source: Path) -> EncounterParams:
+    """The parameters of an ``encounter`` generator table (as the scenario reads them)."""
+    t = _Table(Path(source), generator, "generator")
+    t.check_keys(ENCOUNTER_KEYS)
+    return _encounter_params(t, available_types())
+
+
 def _parse_encounter(t: _Table, seed: int, types: list[str]) -> Generated:
+    params = _encounter_params(t, types)
+    try:
+        enc = encounter(params, seed)
+    except ValueError as exc:
+        raise t.error(None, f"seed {seed}: {exc}") from None
+    return Generated(
+        aircraft=enc.aircraft,
+        duration_s=enc.duration_s,
+        weight=enc.weight,
+        notes=f"seed {seed}, draw {enc.draws}: {enc.describe()}",
+    )
+
+
+def _encounter_params(t: _Table, types: list[str]) -> EncounterParams:
     d = EncounterParams()
     alt = _Range(0.0, ALT_MAX_FT)
-    params = EncounterParams(
+    return EncounterParams(
         intruders=t.integer("intruders", d.intruders, lo=1, hi=INTRUDERS_MAX),
         types=_type_list(t, "types", types, d.types),
         alt_m=_dist(t, "alt_ft", d.alt_m, ok=alt, unit="ft", factor=FT),
@@ -695,16 +722,6 @@ def _parse_encounter(t: _Table, seed: int, types: list[str]) -> Generated:
         )
         * NM,
         max_draws=t.integer("max_draws", d.max_draws, lo=1, hi=MAX_DRAWS_MAX),
-    )
-    try:
-        enc = encounter(params, seed)
-    except ValueError as exc:
-        raise t.error(None, f"seed {seed}: {exc}") from None
-    return Generated(
-        aircraft=enc.aircraft,
-        duration_s=enc.duration_s,
-        weight=enc.weight,
-        notes=f"seed {seed}, draw {enc.draws}: {enc.describe()}",
     )
 
 

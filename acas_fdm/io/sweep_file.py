@@ -24,7 +24,9 @@ Format (every key of ``[sweep]`` but ``base``/the inline scenario is optional)::
 
 Unquoted dotted keys (``generator.n = [...]``) mean the same as quoted ones. Varied key paths:
 ``duration_s``, ``cycle_s``, ``reference.<key>``, ``generator.<key>`` (not ``kind``) and
-``logic.<key>`` (any key ``[logic]`` accepts). Every value is checked by the scenario
+``logic.<key>`` (any key ``[logic]`` accepts); a generator key's values may be
+distribution tables (``"generator.hmd_nm" = [{ min = 0.0, max = 0.5 }, { min = 0.0, max = 3.0 }]``).
+Every value is checked by the scenario
 validator; errors name the sweep file and the key path (``sweep.vary."logic.range_nm"[3]``).
 """
 
@@ -53,7 +55,9 @@ LEADING_COLUMNS = ("run_key", "config", "model", "resolver")
 TRAILING_COLUMNS = ("seed", "status", "reason")
 FIXED_COLUMNS = LEADING_COLUMNS + TRAILING_COLUMNS
 
-Value = int | float | str | bool
+# A varied value: a single value, or (generator keys only) a distribution table such as
+# ``{ min = 0.0, max = 3.0 }`` (written ``0.0..3.0`` in run keys and runs.csv).
+Value = int | float | str | bool | dict[str, Any]
 
 
 @dataclass(frozen=True, slots=True)
@@ -136,6 +140,8 @@ class SweepSpec:
 
 def format_value(v: Value) -> str:
     """A value as written in run keys and runs.csv (exact, deterministic)."""
+    if isinstance(v, dict):
+        return "..".join(format_value(v[k]) for k in ("min", "max") if k in v) or repr(v)
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, float):
@@ -385,7 +391,8 @@ def parse_sweep(data: Mapping[str, Any], source: Path, base_dir: Path | None = N
         if len({format_value(v) for v in values}) != len(values):
             raise InputError(source, where, "duplicate values")
         for i, v in enumerate(values):
-            if not isinstance(v, int | float | str | bool):
+            table_ok = isinstance(v, dict) and path.startswith("generator.")
+            if not isinstance(v, int | float | str | bool) and not table_ok:
                 raise InputError(source, f"{where}[{i}]", f"expected a single value, got {v!r}")
             try:
                 parse_scenario(_apply(base, [Param(path, "", (v,))], [v], {}), base_source, name)

@@ -1,0 +1,140 @@
+"""risk.csv: the safety metrics of an encounter sweep, a row per (configuration, model,
+varied parameters, resolver other than ``none``).
+
+Every seed of an encounter sweep is one encounter; its ``none`` run (nobody avoids) is the
+unequipped reference of every other resolver's run of the same encounter. Only encounters
+whose two runs are both ``ok`` count (``failed`` says how many were left out). Columns:
+
+- ``encounters``: encounters counted; ``los_none``, ``los``, ``nmac_none``, ``nmac``:
+  encounters with at least one LoS / NMAC, unequipped and equipped (unweighted counts);
+- ``los_risk_ratio``, ``nmac_risk_ratio``: P(event | equipped) / P(event | unequipped),
+  weighted by the encounters' weights (:func:`acas_fdm.risk.risk_ratio`), each with a 95 %
+  percentile-bootstrap interval over encounters (``*_ci95_low``, ``*_ci95_high``);
+- ``induced_los``, ``induced_nmac``: encounters with the event equipped but not unequipped
+  (the logic made it); ``induced_los_risk``, ``induced_nmac_risk``: their weight over the
+  unequipped events' weight (:func:`acas_fdm.risk.induced_risk`, the DEGAS definition);
+- ``non_conflicts``: encounters whose unequipped run kept 2 h0 horizontally or 2 v0
+  vertically at all times; ``nuisance_pct``: the weighted share of those in which an
+  aircraft was moved more than 1 NM laterally (``max_xtrack_nm``) or 300 ft vertically
+  (``max_alt_dev_ft``) from its plan;
+- ``max_deviation_pct_max``, ``max_alt_dev_ft_max``, ``max_xtrack_nm_max``: the worst over
+  the encounters; ``mean_deviation_pct``: the mean over encounters of the run's mean.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from acas_fdm import risk
+
+NONE = "none"
+NUISANCE_LATERAL_NM = 1.0
+NUISANCE_VERTICAL_FT = 300.0
+BOOTSTRAP_SAMPLES = 2000
+BOOTSTRAP_SEED = 0
+RISK_FILE = "risk.csv"
+
+RISK_COLUMNS = (
+    "encounters",
+    "failed",
+    "los_none",
+    "los",
+    "los_risk_ratio",
+    "los_risk_ratio_ci95_low",
+    "los_risk_ratio_ci95_high",
+    "nmac_none",
+    "nmac",
+    "nmac_risk_ratio",
+    "nmac_risk_ratio_ci95_low",
+    "nmac_risk_ratio_ci95_high",
+    "induced_los",
+    "induced_nmac",
+    "induced_los_risk",
+    "induced_nmac_risk",
+    "non_conflicts",
+    "nuisance_pct",
+    "mean_deviation_pct",
+    "max_deviation_pct_max",
+    "max_alt_dev_ft_max",
+    "max_xtrack_nm_max",
+)
+
+
+def _num(df: pd.DataFrame, col: str) -> np.ndarray:
+    return np.asarray(pd.to_numeric(df[col], errors="coerce"), dtype=float)
+
+
+def _max(v: np.ndarray) -> float:
+    v = v[np.isfinite(v)]
+    return float(v.max()) if len(v) else math.nan
+
+
+def risk_table(
+    runs: pd.DataFrame,
+    columns: Sequence[str],
+    h0_nm: Mapping[str, float],
+    *,
+    n_boot: int = BOOTSTRAP_SAMPLES,
+    seed: int = BOOTSTRAP_SEED,
+) -> pd.DataFrame:
+    """The risk table of a sweep's runs (runs.csv as a DataFrame). ``columns``: the varied
+    parameters; ``h0_nm``: the horizontal minimum of each configuration (the nuisance
+    criterion's 2 h0)."""
+    keys = ["config", "model", *columns]
+    out: list[dict[str, Any]] = []
+    for cell, group in runs.groupby(keys, sort=False):
+        cell = cell if isinstance(cell, tuple) else (cell,)
+        rec_keys = dict(zip(keys, cell, strict=True))
+        base = group[group["resolver"] == NONE]
+        if base.empty:
+            continue
+        for resolver, eq in group[group["resolver"] != NONE].groupby("resolver", sort=False):
+            both = base.merge(eq, on="seed", suffixes=("_none", ""))
+            ok = (both["status_none"] == "ok") & (both["status"] == "ok")
+            failed = int((~ok).sum()) + abs(len(base) - len(eq))
+            both = both[ok]
+            rec: dict[str, Any] = {**rec_keys, "resolver": resolver}
+            rec.update(_metrics(both, h0_nm[str(rec_keys["config"])], n_boot, seed))
+            rec["failed"] = failed
+            out.append(rec)
+    cols = [*keys, "resolver", *RISK_COLUMNS]
+    return pd.DataFrame(out, columns=cols)
+
+
+def _metrics(both: pd.DataFrame, h0_nm: float, n_boot: int, seed: int) -> dict[str, Any]:
+    w = _num(both, "weight") if "weight" in both else np.ones(len(both))
+    w = np.where(np.isfinite(w), w, 1.0)
+    rec: dict[str, Any] = {"encounters": len(both)}
+    for kind in ("los", "nmac"):
+        un = _num(both, f"{kind}_none") > 0
+        eq = _num(both, kind) > 0
+        rec[f"{kind}_none"] = int(un.sum())
+        rec[kind] = int(eq.sum())
+        rec[f"{kind}_risk_ratio"] = risk.risk_ratio(eq, un, w) if len(both) else math.nan
+        lo, hi = (
+            risk.bootstrap_ci(risk.risk_ratio, [eq, un], w, n_boot=n_boot, seed=seed)
+            if len(both)
+            else (math.nan, math.nan)
+        )
+        rec[f"{kind}_risk_ratio_ci95_low"] = lo
+        rec[f"{kind}_risk_ratio_ci95_high"] = hi
+        rec[f"induced_{kind}"] = int((eq & ~un).sum())
+        rec[f"induced_{kind}_risk"] = risk.induced_risk(eq, un, w) if len(both) else math.nan
+    far = _num(both, "min_h_2v0_nm_none") >= 2.0 * h0_nm
+    moved = (_num(both, "max_xtrack_nm") > NUISANCE_LATERAL_NM) | (
+        _num(both, "max_alt_dev_ft") > NUISANCE_VERTICAL_FT
+    )
+    rec["non_conflicts"] = int(far.sum())
+    wf = float(w[far].sum())
+    rec["nuisance_pct"] = 100.0 * float(w[far & moved].sum()) / wf if wf > 0 else math.nan
+    dev = _num(both, "mean_deviation_pct")
+    rec["mean_deviation_pct"] = float(np.nanmean(dev)) if np.isfinite(dev).any() else math.nan
+    rec["max_deviation_pct_max"] = _max(_num(both, "max_deviation_pct"))
+    rec["max_alt_dev_ft_max"] = _max(_num(both, "max_alt_dev_ft"))
+    rec["max_xtrack_nm_max"] = _max(_num(both, "max_xtrack_nm"))
+    return rec
