@@ -13,7 +13,9 @@ Outputs in the sweep's folder:
 - ``risk.csv`` and ``risk.png`` for an encounter set (the base scenario's generator is
   ``encounter`` or ``lincoln``, one encounter per seed, ``none`` among the resolvers): the
   risk ratios, induced risk and nuisance of each resolver against the unequipped runs
-  (:mod:`acas_fdm.io.risk_file`).
+  (:mod:`acas_fdm.io.risk_file`); ``failures.csv``, the equipped runs that lost separation
+  by kind (passive intruder, climbing, crossing angle, induced or not), each written as a
+  plain scenario file in ``failures/`` to replay (``acas-fdm fly FILE``).
 
 The sweep-file format is described in :mod:`acas_fdm.io.sweep_file`.
 """
@@ -612,7 +614,12 @@ def run_sweep(
     cell_df.to_csv(out / CELLS_FILE, index=False, float_format="%.6g")
     risk_df = risk(runs, spec, tasks)
     if risk_df is not None:
+        from acas_fdm.io.risk_file import FAILURES_FILE, failure_table
+
         risk_df.to_csv(out / RISK_FILE, index=False, float_format="%.6g")
+        failure_table(runs, tasks, out, spec.columns).to_csv(
+            out / FAILURES_FILE, index=False, float_format="%.6g"
+        )
     if plot if plot is not None else spec.plot:
         _plots(cell_df, spec, out)
         if risk_df is not None and not risk_df.empty:

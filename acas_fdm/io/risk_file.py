@@ -138,3 +138,76 @@ def _metrics(both: pd.DataFrame, h0_nm: float, n_boot: int, seed: int) -> dict[s
     rec["max_alt_dev_ft_max"] = _max(_num(both, "max_alt_dev_ft"))
     rec["max_xtrack_nm_max"] = _max(_num(both, "max_xtrack_nm"))
     return rec
+
+
+FAILURES_FILE = "failures.csv"
+FAILURES_DIR = "failures"
+SHALLOW_RAD = math.radians(45.0)
+HEAD_ON_RAD = math.radians(135.0)
+
+
+def geometry_kind(scenario: Any) -> dict[str, Any]:
+    """What an encounter is (own aircraft 0 against intruder 1), for sorting failures:
+    the intruder's equipage, who climbs or descends, the crossing angle and its class
+    (``shallow`` below 45 deg, ``head-on`` above 135 deg, ``crossing`` between)."""
+    own, intr = scenario.aircraft[0], scenario.aircraft[1]
+    crossing = abs((intr.heading_rad - own.heading_rad + math.pi) % (2.0 * math.pi) - math.pi)
+    vertical = [a.aircraft_id for a in scenario.aircraft if a.vs_mps != 0.0]
+    geometry = (
+        "shallow" if crossing < SHALLOW_RAD else "head-on" if crossing > HEAD_ON_RAD else "crossing"
+    )
+    return {
+        "passive": intr.equipage.value == "passive",
+        "vertical": "+".join(vertical) if vertical else "level",
+        "crossing_deg": round(math.degrees(crossing), 1),
+        "geometry": geometry,
+        "types": "/".join(a.type_name for a in scenario.aircraft),
+    }
+
+
+def failure_table(
+    runs: pd.DataFrame, tasks: Sequence[Any], out_dir: Any, columns: Sequence[str]
+) -> pd.DataFrame:
+    """The equipped runs that lost separation (or had an NMAC): a row each with what the
+    encounter is (:func:`geometry_kind`), whether the unequipped run kept separation
+    (``induced``), and the plain scenario file written to ``<out_dir>/failures/`` to replay
+    it (``acas-fdm fly FILE``) or keep it as a regression test."""
+    from dataclasses import replace
+    from pathlib import Path
+
+    from acas_fdm.io.scenario_file import dump_scenario, parse_scenario
+    from acas_fdm.io.sweep_file import format_value
+    from acas_fdm.logic.params import Resolver
+
+    by_key = {t.key: t for t in tasks}
+    ok = runs[runs["status"] == "ok"]
+    none = ok[ok["resolver"] == NONE]
+    keys = ["config", "model", *columns, "seed"]
+    none_los = {tuple(r[k] for k in keys): r["los"] for _, r in none.iterrows()}
+    bad = ok[(ok["resolver"] != NONE) & ((ok["los"] > 0) | (ok["nmac"] > 0))]
+    rows = []
+    for _, r in bad.iterrows():
+        task = by_key.get(r["run_key"])
+        if task is None:
+            continue
+        sc = parse_scenario(task.document, Path(task.source), task.name)
+        sc = replace(sc, logic=replace(sc.logic, resolver=Resolver(task.resolver)))
+        name = f"{task.resolver}-{task.config}-{task.model}-" + "-".join(
+            [f"{c}={format_value(v)}" for c, v in task.params] + [f"seed={task.seed}"]
+        )
+        path = dump_scenario(sc, Path(out_dir) / FAILURES_DIR / f"{name}.toml")
+        los_none = none_los.get(tuple(r[k] for k in keys))
+        rows.append(
+            {
+                "run_key": r["run_key"],
+                **{k: r[k] for k in ["config", "model", "resolver", *columns, "seed"]},
+                "los": int(r["los"]),
+                "nmac": int(r["nmac"]),
+                "induced": bool(los_none == 0),
+                "min_sep_nm": r["min_sep_nm"],
+                **geometry_kind(sc),
+                "drawn": sc.notes,
+                "replay": f"acas-fdm fly {path} --model {task.model}",
+            }
+        )
+    return pd.DataFrame(rows)
