@@ -66,6 +66,7 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -84,8 +85,13 @@ MODEL_PATH = Path(__file__).resolve().parent.parent / "data" / "lincoln" / "cor_
 
 WINDOW_S = 50  # samples per encounter: rates at t = 0..49, positions at t = 0..50
 TCA_IN_WINDOW_S = 40  # time of closest approach within the window
-LAYER_BANDS_FT = ((1000.0, 3000.0), (3000.0, 10000.0), (10000.0, 18000.0))
-LAYER_BANDS_FT += ((18000.0, 29000.0), (29000.0, 50000.0))
+LAYER_BANDS_FT: tuple[tuple[float, float], ...] = (
+    (1000.0, 3000.0),
+    (3000.0, 10000.0),
+    (10000.0, 18000.0),
+    (18000.0, 29000.0),
+    (29000.0, 50000.0),
+)
 EN_ROUTE_LAYERS = (4, 5)  # 1-based, as the model file: above FL180
 MIN_ALT_M = 1000.0 * FT  # the model's altitude scope
 CAPTURE_M = 2.0 * NM  # waypoint capture radius of acas_fdm.routes.Routes
@@ -142,7 +148,9 @@ def _topological(parents: Sequence[Sequence[int]], nodes: Sequence[int]) -> tupl
     return tuple(order)
 
 
-def _counts(values: F64, r: Sequence[int], parents: Sequence[Sequence[int]], nodes: range):
+def _counts(
+    values: F64, r: Sequence[int], parents: Sequence[Sequence[int]], nodes: range
+) -> tuple[F64, ...]:
     out: list[F64] = []
     pos = 0
     for v in nodes:
@@ -168,7 +176,13 @@ def parse_model(text: str) -> LincolnModel:
             sections[name] = []
         elif name is not None and line:
             sections[name].append(line)
-    need = ("labels_initial", "G_initial", "r_initial", "N_initial", "labels_transition")
+    need: tuple[str, ...] = (
+        "labels_initial",
+        "G_initial",
+        "r_initial",
+        "N_initial",
+        "labels_transition",
+    )
     need += ("G_transition", "r_transition", "N_transition", "boundaries", "resample_rates")
     missing = [s for s in need if s not in sections]
     if missing:
@@ -287,51 +301,36 @@ def sample_initial(
 
 
 def initial_marginals(model: LincolnModel) -> list[F64]:
-    """Expected probabilities of each initial variable's bins (the counts normalised per
-    column, propagated forward through the DAG by exact enumeration of the ancestors)."""
-    cond = []
+    """Expected probabilities of each initial variable's bins: the counts normalised per
+    column (a configuration without counts giving its first bin, as :func:`sample_initial`)
+    are the conditional tables of the DAG; each marginal is their product summed over all
+    other variables (an einsum contraction: exact, without the full joint)."""
+    factors: list[F64] = []
+    subs: list[list[int]] = []
     for v in range(model.n_init):
         n = model.n_initial[v]
         tot = n.sum(axis=0, keepdims=True)
         c = np.where(tot > 0, n / np.where(tot > 0, tot, 1.0), 0.0)
-        c[0, tot[0] <= 0] = 1.0  # never-observed configuration: the first bin
-        cond.append(c)
-    # Joint over all variables is too big; compute each marginal from the joint of its
-    # ancestors, built incrementally in topological order as a dict of configurations.
+        c[0, tot[0] <= 0] = 1.0
+        ps = model.parents_initial[v]
+        shape = (model.r_initial[v], *(model.r_initial[p] for p in ps))
+        factors.append(c.reshape(shape, order="F"))
+        subs.append([v, *ps])
     out: list[F64] = []
     for v in range(model.n_init):
-        anc = _ancestors(model, v) | {v}
-        order = [u for u in model.order_initial if u in anc]
-        joint: dict[tuple[int, ...], float] = {(): 1.0}
-        pos: dict[int, int] = {}
-        for u in order:
-            new: dict[tuple[int, ...], float] = {}
-            ps = model.parents_initial[u]
-            for cfg, p in joint.items():
-                x = np.zeros(model.n_init, dtype=np.int64)
-                for w, k in pos.items():
-                    x[w] = cfg[k]
-                probs = cond[u][:, _column(ps, model.r_initial, x)]
-                for b in np.flatnonzero(probs):
-                    new[cfg + (int(b),)] = p * float(probs[b])
-            pos[u] = len(pos)
-            joint = new
-        m = np.zeros(model.r_initial[v])
-        for cfg, p in joint.items():
-            m[cfg[pos[v]]] += p
-        out.append(m)
+        keep = {v}  # the descendants' tables sum to 1: only the ancestors' are needed
+        stack = list(model.parents_initial[v])
+        while stack:
+            u = stack.pop()
+            if u not in keep:
+                keep.add(u)
+                stack.extend(model.parents_initial[u])
+        args: list[Any] = []
+        for u in sorted(keep):
+            args += [factors[u], subs[u]]
+        m = np.asarray(np.einsum(*args, [v], optimize="greedy"), dtype=float)
+        out.append(m / m.sum())
     return out
-
-
-def _ancestors(model: LincolnModel, v: int) -> set[int]:
-    seen: set[int] = set()
-    stack = list(model.parents_initial[v])
-    while stack:
-        u = stack.pop()
-        if u not in seen:
-            seen.add(u)
-            stack.extend(model.parents_initial[u])
-    return seen
 
 
 def sample_transitions(model: LincolnModel, rng: np.random.Generator, initial: I64) -> I64:
@@ -419,6 +418,7 @@ class LincolnEncounter:
     weight: float = 1.0
     draws: int = 1
     layer: int = 0  # the model's altitude layer (1-based, as the file)
+    manoeuvring: bool = False  # a nonzero turn or vertical rate in the window
 
 
 def _flyable(env: Envelope, tr: _Track, alts: F64) -> bool:
@@ -576,13 +576,18 @@ def lincoln_encounter(
         placed = _place(tracks, own_heading, beta, chi, hmd, alt1_m, alt1_m + vmd_sign * vmd)
         alts = [p[:, 2] for p in placed]
         # altitudes flown, the lead (constant vertical rate) included
-        full = [np.append(a, a[0] - tr.vs[0] * lead_s) for a, tr in zip(alts, tracks)]
-        ok = [[k for k, e in enumerate(envs) if _flyable(e, tr, f)] for tr, f in zip(tracks, full)]
+        full = [np.append(a, a[0] - tr.vs[0] * lead_s) for a, tr in zip(alts, tracks, strict=True)]
+        ok = [
+            [k for k, e in enumerate(envs) if _flyable(e, tr, f)]
+            for tr, f in zip(tracks, full, strict=True)
+        ]
         if not ok[0] or not ok[1]:
             continue
         specs = []
-        for i, (tr, p) in enumerate(zip(tracks, placed)):
-            hd = tr.heading + (own_heading + (beta if i == 1 else 0.0) - tr.heading[TCA_IN_WINDOW_S])
+        for i, (tr, p) in enumerate(zip(tracks, placed, strict=True)):
+            hd = tr.heading + (
+                own_heading + (beta if i == 1 else 0.0) - tr.heading[TCA_IN_WINDOW_S]
+            )
             t_idx = ok[i][min(int(pick[i] * len(ok[i])), len(ok[i]) - 1)]
             start, _, route = _route(p, hd, float(tr.speed[0]), tr.vs, lead_s, after_s)
             pvs = max(MIN_PLANNED_VS_MPS, float(np.max(np.abs(tr.vs))))
@@ -608,6 +613,7 @@ def lincoln_encounter(
             tca_s=lead_s + TCA_IN_WINDOW_S,
             draws=draw,
             layer=layer,
+            manoeuvring=any(bool(np.any(tr.turn != 0.0) or np.any(tr.vs != 0.0)) for tr in tracks),
         )
     raise ValueError(
         f"max_draws: no flyable encounter for types {list(types)} in layers {list(lay)} "
@@ -631,7 +637,7 @@ def _place(
     out = []
     h1 = own_heading
     h2 = own_heading + beta
-    for i, (tr, heading_tca) in enumerate(zip(tracks, (h1, h2))):
+    for i, (tr, heading_tca) in enumerate(zip(tracks, (h1, h2), strict=True)):
         rel = tr.pos[:, :2] - tr.pos[t, :2]
         xy = _rotate(rel, heading_tca - tr.heading[t])
         z = tr.pos[:, 2] - tr.pos[t, 2] + (alt1_m if i == 0 else alt2_m)
