@@ -188,16 +188,28 @@ def execute_batch(tasks: Sequence[RunTask]) -> list[Row]:
     recorded with its reason: when a batch fails, its runs are flown again one by one, so
     that only the failing ones are recorded as failed. ``wall_s`` of a batched run is its
     share of the batch's wall time."""
+    from dataclasses import replace
+
     from acas_fdm import simulation
     from acas_fdm.io.scenario_file import parse_scenario
+    from acas_fdm.logic.params import Resolver
 
     t0_s = time.perf_counter()
     rows = [_task_row(task) for task in tasks]
     groups: dict[tuple[object, ...], list[tuple[int, Scenario]]] = {}
+    # The runs of one encounter with other resolvers share its parse (a generator's draw).
+    parsed: dict[str, Scenario] = {}
     with _worker_interrupts():
         for k, task in enumerate(tasks):
             try:
-                scenario = parse_scenario(task.document, Path(task.source), task.name)
+                doc = {key: v for key, v in task.document.items() if key != "resolver"}
+                doc_key = repr(sorted(doc.items()))
+                base = parsed.get(doc_key)
+                if base is None:
+                    base = parse_scenario(doc, Path(task.source), task.name)
+                    parsed[doc_key] = base
+                resolver = Resolver(task.document.get("resolver", Resolver.SFF.value))
+                scenario = replace(base, logic=replace(base.logic, resolver=resolver))
             except Exception as exc:  # a failing run is data: recorded, the sweep goes on
                 _failed(rows[k], exc)
             else:
@@ -226,10 +238,12 @@ def execute_batch(tasks: Sequence[RunTask]) -> list[Row]:
 def batches(
     tasks: Sequence[RunTask], size: int, max_aircraft: int | None = None
 ) -> list[list[RunTask]]:
-    """The tasks in batches of at most ``size`` runs (and ``max_aircraft`` aircraft, if
-    given) that can fly together: point-mass runs that differ only in their seed and
-    detection range, in grid order within a batch; every other run alone. Largest batches
-    (by aircraft) first, so that the workers finish together."""
+    """The tasks in batches that can fly together: point-mass runs that differ only in
+    their seed, detection range and resolver, with at most ``size`` runs (and
+    ``max_aircraft`` aircraft, if given) of each resolver, in grid order within a
+    resolver; every other run alone. A batch flies one vectorised state per resolver, and
+    the runs of an encounter with every resolver share one draw of its generator. Largest
+    batches (by aircraft) first, so that the workers finish together."""
     groups: dict[str, list[RunTask]] = {}
     out: list[list[RunTask]] = []
     for task in tasks:
@@ -238,13 +252,22 @@ def batches(
             continue
         doc = copy.deepcopy(task.document)
         doc.pop("seed", None)
+        doc.pop("resolver", None)  # one batch flies every resolver of its encounters
         logic = doc.get("logic")
         if isinstance(logic, dict):
             logic.pop("range_nm", None)
         groups.setdefault(repr(sorted(doc.items())), []).append(task)
     for group in groups.values():
         k = size if max_aircraft is None else min(size, max(1, max_aircraft // _aircraft(group[0])))
-        out += [group[i : i + k] for i in range(0, len(group), k)]
+        # Grid order puts resolvers outermost: interleave them, so that a batch holds the
+        # same seeds with every resolver (k runs of each: one vectorised state each).
+        by_resolver: dict[str, list[RunTask]] = {}
+        for task in group:
+            by_resolver.setdefault(task.resolver, []).append(task)
+        lanes = list(by_resolver.values())
+        longest = max(len(lane) for lane in lanes)
+        for i in range(0, longest, k):
+            out.append([t for lane in lanes for t in lane[i : i + k]])
     return sorted(out, key=lambda b: -len(b) * _aircraft(b[0]))
 
 
