@@ -136,14 +136,14 @@ def _fly(enc: lincoln.LincolnEncounter, seed: int, out: Path) -> tuple[float, fl
     return cpa.hmd_m - enc.hmd_m, cpa.vmd_m - enc.vmd_m, cpa.time_s - enc.tca_s
 
 
-# Tolerances. Straight level windows are flown exactly (measured errors < 0.01 m); the
-# parametric generator's 0.1 NM / 50 ft / 1 s hold for them. Turning or climbing windows
-# are flown by the attractive law (20 s velocity time constant, 1.5 m/s^2 cap: at most
-# ~0.35 deg/s at 250 m/s; 10 s vertical time constant), which cannot follow the sampled
-# 1-3 deg/s turns: over seeds 0-19 the errors were max 701 m / 205 m / 6.4 s, median
-# 14 m / 21 m / 0.1 s. The bounds below are those maxima with ~40 % margin.
+# Tolerances. Only windows without turns and without speed changes are drawn (our
+# flight-plan law cannot follow the model's 0.25-3 deg/s turns: lincoln.TURN_ACCEL_MPS2), so
+# the horizontal geometry is flown exactly (measured over seeds 0-39: HMD and CPA time
+# errors below 0.01 m and 0.01 s). A window whose vertical rate changes is flown at one
+# planned rate towards each waypoint's altitude: VMD errors up to 85 m (median 9 m) over
+# the 24 such windows of seeds 0-39, none for the 16 level or constant-rate ones.
 STRAIGHT_TOL = (0.1 * 1852.0, 50.0 * 0.3048, 1.0)
-MANOEUVRE_TOL = (1000.0, 300.0, 10.0)
+MANOEUVRE_TOL = (0.1 * 1852.0, 120.0, 1.0)
 
 
 def test_cpa_reproduced_without_avoidance(tmp_path: Path) -> None:
@@ -154,4 +154,4 @@ def test_cpa_reproduced_without_avoidance(tmp_path: Path) -> None:
         tol = MANOEUVRE_TOL if enc.manoeuvring else STRAIGHT_TOL
         straight += not enc.manoeuvring
         assert abs(dh) <= tol[0] and abs(dv) <= tol[1] and abs(dt) <= tol[2], (seed, dh, dv, dt)
-    assert straight >= 1  # seeds 0-19 have 2 straight level windows
+    assert straight >= 1  # seeds 0-19 have straight windows with constant vertical rates

@@ -61,6 +61,7 @@ turn rate, altitude from the vertical rate, position from speed and heading.
 
 from __future__ import annotations
 
+import bisect
 import functools
 import math
 from collections.abc import Mapping, Sequence
@@ -74,6 +75,7 @@ from numpy.typing import NDArray
 from acas_fdm.aircraft import load_type
 from acas_fdm.dynamics.base import Envelope
 from acas_fdm.encounters.envelope import tas_range_mps
+from acas_fdm.encounters.parametric import vs_ok
 from acas_fdm.generators import ADDRESS_BASE
 from acas_fdm.scenario import AircraftSpec, Equipage, Waypoint
 from acas_fdm.units import DEG, FPM, FT, G0, KT, NM
@@ -272,6 +274,21 @@ def _draw(weights: F64, rng: np.random.Generator) -> int:
     return int(np.searchsorted(c, rng.random() * c[-1], side="right"))
 
 
+# Cumulative counts of each conditional, as Python lists (bisect on a list is an order of
+# magnitude quicker than numpy calls on arrays of a few bins): (id of counts array, column).
+_CUMULATIVE: dict[tuple[int, int], list[float]] = {}
+
+
+def _draw_column(counts: F64, j: int, rng: np.random.Generator) -> int:
+    """``_draw(counts[:, j], rng)`` (the same bin for the same random number), cached."""
+    key = (id(counts), j)
+    cum = _CUMULATIVE.get(key)
+    if cum is None:
+        cum = np.cumsum(counts[:, j]).tolist()
+        _CUMULATIVE[key] = cum
+    return bisect.bisect_right(cum, rng.random() * cum[-1])
+
+
 def sample_initial(
     model: LincolnModel, rng: np.random.Generator, fixed: Mapping[int, int] | None = None
 ) -> I64:
@@ -286,17 +303,33 @@ def sample_initial(
             raise ValueError(f"fixed: bin {b} out of range for {model.labels_initial[v]}")
         if any(p not in fixed for p in model.parents_initial[v]):
             raise ValueError(f"fixed: {model.labels_initial[v]} has parents not preset")
+    x = _sample_initial(model, rng, fixed, {})
+    assert x is not None
+    return x
+
+
+def _sample_initial(
+    model: LincolnModel,
+    rng: np.random.Generator,
+    fixed: Mapping[int, int],
+    required: Mapping[int, int],
+) -> I64 | None:
+    """:func:`sample_initial`, abandoned (None) as soon as a variable of ``required`` is
+    drawn in another bin than the one required: rejection sampling of the conditional
+    distribution, stopped early (the same draws as the whole sample then a check)."""
     x = np.zeros(model.n_init, dtype=np.int64)
     for v in model.order_initial:
         if v in fixed:
             x[v] = fixed[v]
             continue
         j = _column(model.parents_initial[v], model.r_initial, x)
-        col = model.n_initial[v][:, j]
+        counts = model.n_initial[v]
         # A configuration never observed (the conditionals come from one data set, but
         # their product reaches combinations it lacks): the first bin, as bn_sample does
         # with the default prior 0 (its select_random of all-zero weights).
-        x[v] = _draw(col, rng) if col.sum() > 0.0 else 0
+        x[v] = _draw_column(counts, j, rng) if _has_counts(counts, j) else 0
+        if v in required and x[v] != required[v]:
+            return None
     return x
 
 
@@ -333,9 +366,28 @@ def initial_marginals(model: LincolnModel) -> list[F64]:
     return out
 
 
-def sample_transitions(model: LincolnModel, rng: np.random.Generator, initial: I64) -> I64:
+def _has_counts(counts: F64, j: int) -> bool:
+    key = (id(counts), j)
+    cum = _CUMULATIVE.get(key)
+    if cum is None:
+        cum = np.cumsum(counts[:, j]).tolist()
+        _CUMULATIVE[key] = cum
+    return cum[-1] > 0.0
+
+
+def sample_transitions(
+    model: LincolnModel,
+    rng: np.random.Generator,
+    initial: I64,
+    required: Mapping[int, int] | None = None,
+) -> I64 | None:
     """Bins of the dynamic variables per second: ``(WINDOW_S, n_init)`` array, row t the
-    initial-variable bins in force at second t (row 0 = ``initial``)."""
+    initial-variable bins in force at second t (row 0 = ``initial``). With ``required``
+    (initial-variable index -> bin), None as soon as one of them leaves its bin."""
+    req = {}
+    if required:
+        to_init = {b: a for a, b in model.temporal_map}
+        req = {v: required[to_init[v]] for v in to_init if to_init[v] in required}
     n_i = model.n_init
     x = np.zeros(len(model.labels_transition), dtype=np.int64)
     x[:n_i] = initial
@@ -346,11 +398,13 @@ def sample_transitions(model: LincolnModel, rng: np.random.Generator, initial: I
     for t in range(1, WINDOW_S):
         for v in model.order_transition:
             j = _column(model.parents_transition[v], model.r_transition, x)
-            col = model.n_transition[v - n_i][:, j]
-            if col.sum() > 0.0:
-                x[v] = _draw(col, rng)
+            counts = model.n_transition[v - n_i]
+            if _has_counts(counts, j):
+                x[v] = _draw_column(counts, j, rng)
             else:  # never observed: keep the current bin
                 x[v] = x[next(a for a, b in model.temporal_map if b == v)]
+            if v in req and x[v] != req[v]:
+                return None
         for a, b in model.temporal_map:
             x[a] = x[b]
         rows[t] = x[:n_i]
@@ -421,7 +475,26 @@ class LincolnEncounter:
     manoeuvring: bool = False  # a nonzero turn or vertical rate in the window
 
 
-def _flyable(env: Envelope, tr: _Track, alts: F64) -> bool:
+# The largest turn rate a drawn track may hold: the bank limit's, and no more than the
+# flight-plan law (the attractive force, capped at 1.5 m/s^2 by default) can follow, with a
+# 20 % margin, so that an unequipped run flies the drawn CPA.
+TURN_ACCEL_MPS2 = 0.8 * 1.5
+# At airliner speeds that is below the model's smallest non-zero turn-rate bin (0.25 deg/s
+# and more): only windows whose turn rates stay in the zero bin are flown (rejected on the
+# bins, before the values are drawn within them).
+TURN_RATES = ("\\dot \\psi_1", "\\dot \\psi_2")
+ACCELERATIONS = ("\\dot v_1", "\\dot v_2")
+
+
+def _bin_overlaps(model: LincolnModel, v: int, b: int, lo: float, hi: float) -> bool:
+    """Whether bin ``b`` of variable ``v`` (file units) meets [lo, hi]."""
+    edges = model.boundaries[v]
+    if edges is None:
+        return True
+    return bool(edges[b + 1] >= lo and edges[b] <= hi)
+
+
+def _flyable(env: Envelope, type_name: str, tr: _Track, alts: F64) -> bool:
     if alts.max() > env.ceiling_m or alts.min() < MIN_ALT_M:
         return False
     lo, hi = tas_range_mps(env, [float(alts.min()), float(alts.max())])
@@ -429,8 +502,16 @@ def _flyable(env: Envelope, tr: _Track, alts: F64) -> bool:
         return False
     if np.any(tr.vs > env.vs_max_mps) or np.any(tr.vs < env.vs_min_mps):
         return False
-    max_turn = G0 * math.tan(env.bank_limit_rad) / tr.speed[:-1]
-    return bool(np.all(np.abs(tr.turn) <= max_turn))
+    max_turn = np.minimum(G0 * math.tan(env.bank_limit_rad), TURN_ACCEL_MPS2) / tr.speed[:-1]
+    if not np.all(np.abs(tr.turn) <= max_turn):
+        return False
+    # Vertical rates the type holds steadily over the altitudes flown (its measured
+    # [performance] table): so that every draw also trims and flies on JSBSim.
+    lo_m, hi_m = float(alts.min()), float(alts.max())
+    climb, descent = float(tr.vs.max()), float(tr.vs.min())
+    return (climb <= 0.0 or vs_ok(type_name, climb, lo_m, hi_m)) and (
+        descent >= 0.0 or vs_ok(type_name, descent, lo_m, hi_m)
+    )
 
 
 def _rotate(xy: F64, angle: float) -> F64:
@@ -543,10 +624,27 @@ def lincoln_encounter(
     for k in ("\\dot v_1", "\\dot v_2", "\\dot h_1", "\\dot h_2", "\\dot \\psi_1"):
         idx[k] = m.index(k)
     idx["\\dot \\psi_2"] = m.index("\\dot \\psi_2")
+    required = {idx[k]: int(m.zero_bins[idx[k]] or 0) for k in (*ACCELERATIONS, *TURN_RATES)}
+    required_turns = {idx[k]: int(m.zero_bins[idx[k]] or 0) for k in TURN_RATES}
+    # The slowest and fastest true airspeeds any of the types flies in the layers: a draw
+    # whose airspeed bin lies wholly outside is rejected before the transitions (the
+    # speed is constant over the window, so it would be rejected after them anyway).
+    lo_alt_m = max(MIN_ALT_M, min(LAYER_BANDS_FT[v - 1][0] for v in lay) * FT)
+    tas_lo = min(tas_range_mps(e, [lo_alt_m])[0] for e in envs) / KT
+    tas_hi = max(tas_range_mps(e, [min(e.ceiling_m, top_m)])[1] for e in envs) / KT
+    speed_vars = [idx["v_1"], idx["v_2"]]
     for draw in range(1, max_draws + 1):
         layer = lay[_draw(lw, rng)]
-        bins = sample_initial(m, rng, {i_l: layer - 1})
-        rows = sample_transitions(m, rng, bins)
+        # Our aircraft fly one planned speed, and no turn our flight-plan law cannot
+        # follow (TURN_ACCEL_MPS2): those bins must stay the zero bins, rejected early.
+        bins = _sample_initial(m, rng, {i_l: layer - 1}, required)
+        if bins is None:
+            continue
+        if not all(_bin_overlaps(m, v, int(bins[v]), tas_lo, tas_hi) for v in speed_vars):
+            continue
+        rows = sample_transitions(m, rng, bins, required_turns)
+        if rows is None:
+            continue
         val = dediscretize(m, rng, rows)
         lo_ft, hi_ft = LAYER_BANDS_FT[layer - 1]
         hi_ft = min(hi_ft, top_m / FT)
@@ -557,8 +655,6 @@ def lincoln_encounter(
         pick = rng.random(2)
         if not math.isfinite(alt1_m):
             continue
-        if any(m.zero_bins[idx[k]] != bins[idx[k]] for k in ("\\dot v_1", "\\dot v_2")):
-            continue  # our aircraft fly one planned speed
         tracks = []
         for i in (1, 2):
             tracks.append(
@@ -578,7 +674,7 @@ def lincoln_encounter(
         # altitudes flown, the lead (constant vertical rate) included
         full = [np.append(a, a[0] - tr.vs[0] * lead_s) for a, tr in zip(alts, tracks, strict=True)]
         ok = [
-            [k for k, e in enumerate(envs) if _flyable(e, tr, f)]
+            [k for k, e in enumerate(envs) if _flyable(e, types[k], tr, f)]
             for tr, f in zip(tracks, full, strict=True)
         ]
         if not ok[0] or not ok[1]:
