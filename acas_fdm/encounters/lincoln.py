@@ -101,6 +101,10 @@ MIN_PLANNED_VS_MPS = 500.0 * FPM
 WAYPOINT_STEP_S = 10  # the window's track is cut into straight legs of this length
 DEFAULT_LEAD_S = 180.0
 DEFAULT_AFTER_S = 300.0
+# Draws whose aircraft start closer than this horizontally while within the vertical limit
+# are rejected: an encounter must not start in conflict (the parametric generator's rule).
+START_SEPARATION_M = 8.0 * NM
+START_VERTICAL_M = 2000.0 * FT
 
 
 @dataclass(frozen=True, eq=False)
@@ -420,13 +424,20 @@ def _value(model: LincolnModel, v: int, b: int, rng: np.random.Generator) -> flo
     return float(edges[b] + (edges[b + 1] - edges[b]) * rng.random())
 
 
-def dediscretize(model: LincolnModel, rng: np.random.Generator, rows: I64) -> F64:
+def dediscretize(
+    model: LincolnModel,
+    rng: np.random.Generator,
+    rows: I64,
+    preset: Mapping[int, float] | None = None,
+) -> F64:
     """Values (file units) per second from the bins per second, with the within-bin
-    resampling of the model's rates. Categorical variables keep their (0-based) bin."""
+    resampling of the model's rates. Categorical variables keep their (0-based) bin.
+    ``preset``: initial values already drawn within their bins (variable -> value)."""
     out = np.zeros(rows.shape, dtype=float)
+    preset = preset or {}
     for v in range(model.n_init):
         rate = float(model.resample_rates[v])
-        val = _value(model, v, int(rows[0, v]), rng)
+        val = preset[v] if v in preset else _value(model, v, int(rows[0, v]), rng)
         out[0, v] = val
         for t in range(1, rows.shape[0]):
             if rows[t, v] != rows[t - 1, v] or (rate > 0.0 and rng.random() < rate):
@@ -484,6 +495,37 @@ TURN_ACCEL_MPS2 = 0.8 * 1.5
 # bins, before the values are drawn within them).
 TURN_RATES = ("\\dot \\psi_1", "\\dot \\psi_2")
 ACCELERATIONS = ("\\dot v_1", "\\dot v_2")
+
+
+# Altitude slack of the pre-check: the most a window's vertical rates (the model's
+# largest bins, 50 s) or the lead flown back can move an aircraft is larger, but an
+# aircraft that far from the altitudes a type flies at its speed is rejected anyway.
+PRECHECK_SLACK_M = 3000.0 * FT
+
+
+def _maybe_flyable(envs: Sequence[Envelope], speed_mps: float, alt_m: float) -> bool:
+    """Whether some type could fly ``speed_mps`` somewhere within the slack of ``alt_m``,
+    under its ceiling and above the model's scope (a necessary condition of
+    :func:`_flyable`, cheap: ISA at two altitudes)."""
+    lo_alt, hi_alt = alt_m - PRECHECK_SLACK_M, alt_m + PRECHECK_SLACK_M
+    if hi_alt < MIN_ALT_M:
+        return False
+    for env in envs:
+        if lo_alt > env.ceiling_m:
+            continue
+        # On a 100 m grid, outwards (the slack dwarfs it): cached.
+        a = math.floor(max(lo_alt, MIN_ALT_M) / 100.0) * 100.0
+        b = math.ceil(min(hi_alt, env.ceiling_m) / 100.0) * 100.0
+        lo_a, hi_a = _tas_range_at(env, a)
+        lo_b, hi_b = _tas_range_at(env, b)
+        if min(lo_a, lo_b) <= speed_mps <= max(hi_a, hi_b):
+            return True
+    return False
+
+
+@functools.lru_cache(maxsize=4096)
+def _tas_range_at(env: Envelope, alt_m: float) -> tuple[float, float]:
+    return tas_range_mps(env, [alt_m])
 
 
 def _bin_overlaps(model: LincolnModel, v: int, b: int, lo: float, hi: float) -> bool:
@@ -633,6 +675,7 @@ def lincoln_encounter(
     tas_lo = min(tas_range_mps(e, [lo_alt_m])[0] for e in envs) / KT
     tas_hi = max(tas_range_mps(e, [min(e.ceiling_m, top_m)])[1] for e in envs) / KT
     speed_vars = [idx["v_1"], idx["v_2"]]
+    i_vmd = idx["vmd"]
     for draw in range(1, max_draws + 1):
         layer = lay[_draw(lw, rng)]
         # Our aircraft fly one planned speed, and no turn our flight-plan law cannot
@@ -642,10 +685,10 @@ def lincoln_encounter(
             continue
         if not all(_bin_overlaps(m, v, int(bins[v]), tas_lo, tas_hi) for v in speed_vars):
             continue
-        rows = sample_transitions(m, rng, bins, required_turns)
-        if rows is None:
-            continue
-        val = dediscretize(m, rng, rows)
+        # The speeds, miss distances and altitudes first: most draws are rejected on
+        # them (speed, altitude), before the transitions are sampled. A pre-check only:
+        # the whole window is checked below.
+        pre = {v: _value(m, v, int(bins[v]), rng) for v in (*speed_vars, i_vmd)}
         lo_ft, hi_ft = LAYER_BANDS_FT[layer - 1]
         hi_ft = min(hi_ft, top_m / FT)
         alt1_m = (lo_ft + (hi_ft - lo_ft) * rng.random()) * FT if hi_ft > lo_ft else math.nan
@@ -655,6 +698,16 @@ def lincoln_encounter(
         pick = rng.random(2)
         if not math.isfinite(alt1_m):
             continue
+        alt2_m = alt1_m + vmd_sign * pre[i_vmd] * FT
+        if not all(
+            _maybe_flyable(envs, pre[v] * KT, alt)
+            for v, alt in zip(speed_vars, (alt1_m, alt2_m), strict=True)
+        ):
+            continue
+        rows = sample_transitions(m, rng, bins, required_turns)
+        if rows is None:
+            continue
+        val = dediscretize(m, rng, rows, pre)
         tracks = []
         for i in (1, 2):
             tracks.append(
@@ -702,6 +755,12 @@ def lincoln_encounter(
                     route=route,
                 )
             )
+        a, b = specs[0].pos_m, specs[1].pos_m
+        if (
+            math.hypot(b[0] - a[0], b[1] - a[1]) < START_SEPARATION_M
+            and abs(b[2] - a[2]) < START_VERTICAL_M
+        ):
+            continue  # a slow closure that would start in conflict (as the parametric set)
         return LincolnEncounter(
             aircraft=(specs[0], specs[1]),
             hmd_m=hmd,
