@@ -1,0 +1,44 @@
+"""Encounters the safety instrument found that the shipped logic loses (docs/safety.md), kept
+as plain scenario files in tests/data/encounters/ (written by the sweeps' failures/): every
+one is a passive intruder. Each test flies the sff logic and asserts what a fix must reach
+(no LoS, no NMAC); they are strict expected failures until the logic issue resolves them,
+so a change that fixes one shows here at once. The unequipped baselines are asserted as
+they are: the conflicts lose separation without avoidance, the induced ones do not."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+
+from acas_fdm.io import load_scenario
+from acas_fdm.logic.params import Resolver
+from acas_fdm.scenario import Equipage, Model
+from acas_fdm.simulation import run
+
+DATA = Path(__file__).resolve().parent / "data" / "encounters"
+CASES = sorted(DATA.glob("*.toml"))
+
+
+def _fly(path: Path, resolver: Resolver) -> tuple[int, int]:
+    s = load_scenario(path)
+    r = run(replace(s, logic=replace(s.logic, resolver=resolver)), model=Model.POINTMASS)
+    return r.los, r.nmac
+
+
+@pytest.mark.parametrize("path", CASES, ids=lambda p: p.stem)
+def test_baseline_is_what_the_set_says(path: Path) -> None:
+    s = load_scenario(path)
+    assert s.aircraft[1].equipage is Equipage.PASSIVE
+    los_none, _ = _fly(path, Resolver.NONE)
+    if "induced" in path.stem:
+        assert los_none == 0  # never a conflict: the logic made it
+    else:
+        assert los_none > 0
+
+
+@pytest.mark.xfail(strict=True, reason="issue 9: passive intruders (docs/safety.md)")
+@pytest.mark.parametrize("path", CASES, ids=lambda p: p.stem)
+def test_sff_keeps_separation(path: Path) -> None:
+    assert _fly(path, Resolver.SFF) == (0, 0)
