@@ -70,6 +70,7 @@ def test_risk_csv_agrees_with_a_recount_of_runs_csv(tmp_path: Path) -> None:
         else:
             assert math.isnan(row.nuisance_pct)
         assert row.max_alt_dev_ft_max == pytest.approx(eq["max_alt_dev_ft"].max())
+        assert row.not_reached == int((eq["not_reached"] > 0).sum())
     conflicts = risk[risk["hmd_nm"] == "0.0..3.0"]
     assert (conflicts["los_none"] == 12).all()  # HMD < 4 NM, VMD < 900 ft: all conflicts
     wide = risk[risk["hmd_nm"] == "6.0..12.0"]
@@ -85,6 +86,7 @@ def _runs(rows: list[tuple[str, int, int, int, float, float, float, str]]) -> pd
     df["weight"] = 1.0
     df["mean_deviation_pct"] = 1.0
     df["max_deviation_pct"] = 2.0
+    df["not_reached"] = [1 if r[0] == "sff" and r[1] == 1 else 0 for r in rows]
     return df
 
 
@@ -115,6 +117,7 @@ def test_risk_table_on_known_runs() -> None:
     assert r.nuisance_pct == pytest.approx(50.0)
     assert r.max_alt_dev_ft_max == 500.0
     assert r.max_xtrack_nm_max == 3.0
+    assert r.not_reached == 1
     assert r.los_risk_ratio_ci95_low <= 1.0 <= r.los_risk_ratio_ci95_high
 
 

@@ -17,8 +17,11 @@ whose two runs are both ``ok`` count (``failed`` says how many were left out). C
   vertically at all times; ``nuisance_pct``: the weighted share of those in which an
   aircraft was moved more than 1 NM laterally (``max_xtrack_nm``) or 300 ft vertically
   (``max_alt_dev_ft``) from its plan;
+- ``not_reached``: encounters in which an aircraft did not reach its destination (pushed
+  more than 2 NM abeam of its last waypoint, or not there by the end of the run);
 - ``max_deviation_pct_max``, ``max_alt_dev_ft_max``, ``max_xtrack_nm_max``: the worst over
-  the encounters; ``mean_deviation_pct``: the mean over encounters of the run's mean.
+  the encounters; ``mean_deviation_pct``: the mean over encounters of the run's mean (over
+  the aircraft that reached their destination).
 """
 
 from __future__ import annotations
@@ -58,6 +61,7 @@ RISK_COLUMNS = (
     "induced_nmac_risk",
     "non_conflicts",
     "nuisance_pct",
+    "not_reached",
     "mean_deviation_pct",
     "max_deviation_pct_max",
     "max_alt_dev_ft_max",
@@ -132,6 +136,7 @@ def _metrics(both: pd.DataFrame, h0_nm: float, n_boot: int, seed: int) -> dict[s
     rec["non_conflicts"] = int(far.sum())
     wf = float(w[far].sum())
     rec["nuisance_pct"] = 100.0 * float(w[far & moved].sum()) / wf if wf > 0 else math.nan
+    rec["not_reached"] = int((_num(both, "not_reached") > 0).sum()) if "not_reached" in both else 0
     dev = _num(both, "mean_deviation_pct")
     rec["mean_deviation_pct"] = float(np.nanmean(dev)) if np.isfinite(dev).any() else math.nan
     rec["max_deviation_pct_max"] = _max(_num(both, "max_deviation_pct"))
