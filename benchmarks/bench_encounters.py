@@ -14,8 +14,7 @@ from __future__ import annotations
 
 import argparse
 import statistics
-import time
-from collections.abc import Callable
+import sys
 from pathlib import Path
 
 from acas_fdm.io.scenario_file import parse_scenario
@@ -25,17 +24,11 @@ from acas_fdm.simulation import batch_key, run, run_batch
 from acas_fdm.sweep import MAX_BATCH
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "benchmarks"))
+from bench_pointmass_run import median_cpu  # noqa: E402 (the same CPU median as there)
+
 SETS = ("safety-encounters", "safety-lincoln")
 WORKERS = 2
-
-
-def median_cpu(fn: Callable[[], object], repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        t0 = time.process_time()
-        fn()
-        times.append(time.process_time() - t0)
-    return statistics.median(times)
 
 
 def main() -> None:
