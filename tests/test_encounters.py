@@ -161,3 +161,23 @@ def test_bad_generator_input_exits_2(tmp_path: Path, capsys: pytest.CaptureFixtu
     assert main(["validate", str(bad)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "generator.hmd_nm" in err and "Traceback" not in err
+
+
+@pytest.mark.jsbsim
+def test_unequipped_jsbsim_runs_fly_the_drawn_cpa(tmp_path: Path) -> None:
+    """On JSBSim the drawn encounter trims and flies its CPA: HMD within 0.1 NM; VMD within
+    50 ft for level pairs, within 200 ft when someone climbs or descends (the vertical-speed
+    hold lags its plan: 145 ft measured at most over seeds 0-7)."""
+    params = _params(_doc())
+    for seed in range(4):
+        s = _scenario(seed)
+        s = replace(s, logic=replace(s.logic, resolver=Resolver.NONE))
+        out = tmp_path / f"s{seed}"
+        assert run(s, out_dir=out, model=Model.JSBSIM).status == "complete"
+        enc = encounter(params, seed)
+        (c,) = enc.cpas
+        got = trajectory_cpa(out / "trajectory.csv", "AC1", "AC2")
+        level = all(a.vs_mps == 0.0 for a in enc.aircraft)
+        assert abs(got.hmd_m - c.hmd_m) < HMD_TOL_M, (seed, got, c)
+        assert abs(got.vmd_m - c.vmd_m) < (VMD_TOL_M if level else 200.0 * FT), (seed, got, c)
+        assert abs(got.time_s - c.time_s) < 2.0, (seed, got, c)
