@@ -20,7 +20,8 @@ speed, so the CPA of own aircraft and intruder k is exactly the drawn one when n
 avoids. Own aircraft is at the frame's origin at the first intruder's CPA time. The
 intruder's position at ``t_k`` is own position then plus the miss distance perpendicular
 to the relative velocity; its start is that point flown back ``t_k`` seconds. Each route is
-one waypoint ``after_s`` beyond the aircraft's last CPA, at the altitude its climb or
+one waypoint ``after_s`` beyond the aircraft's last CPA (the run lasts ``END_MARGIN_S``
+longer, so that a delayed aircraft still arrives), at the altitude its climb or
 descent reaches ``vertical_after_s`` after that CPA (the planned vertical speed is the
 drawn one, so the plan's altitude profile is the straight climb, levelled off after the
 encounter; the capture law's slow-down starts after the CPA as long as
@@ -52,6 +53,10 @@ from acas_fdm.units import FPM, FT, NM
 ADDRESS_BASE = 0xA00001  # as acas_fdm.generators.ADDRESS_BASE
 LEVEL_PLANNED_VS_MPS = 1500.0 * FPM  # planned rate of a level aircraft (its recovery rate)
 MIN_RELATIVE_SPEED_MPS = 1.0
+# The run goes on this long after the time at which each aircraft, flying its plan, reaches
+# its destination: an avoidance that slows it down or takes it round a detour (a few % of
+# the route) still arrives within the run.
+END_MARGIN_S = 120.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -119,7 +124,7 @@ class DrawnCpa:
 class Encounter:
     aircraft: tuple[AircraftSpec, ...]
     cpas: tuple[DrawnCpa, ...]
-    duration_s: float  # the last CPA plus ``after_s``
+    duration_s: float  # the last CPA plus ``after_s`` plus END_MARGIN_S
     draws: int  # draws made until this one was accepted
     weight: float = 1.0
 
@@ -313,4 +318,4 @@ def _draw(
                 route=(Waypoint(east_m=end_h[0], north_m=end_h[1], alt_m=end_alt),),
             )
         )
-    return tuple(specs), tuple(cpas), t_last + p.after_s
+    return tuple(specs), tuple(cpas), t_last + p.after_s + END_MARGIN_S

@@ -33,7 +33,7 @@ from typing import Any, TypeVar
 
 from acas_fdm import generators
 from acas_fdm.aircraft import available_types, load_type
-from acas_fdm.encounters.parametric import Dist, EncounterParams, encounter
+from acas_fdm.encounters.parametric import END_MARGIN_S, Dist, EncounterParams, encounter
 from acas_fdm.errors import InputError
 from acas_fdm.logic.params import LogicParams, Resolver
 from acas_fdm.scenario import AircraftSpec, Equipage, Model, Scenario, Waypoint
@@ -749,7 +749,7 @@ def _parse_lincoln(t: _Table, seed: int, types: list[str]) -> Generated:
         raise t.error(None, f"seed {seed}: {exc}") from None
     return Generated(
         aircraft=tuple(enc.aircraft),
-        duration_s=enc.tca_s + t.number("after_s", 300.0, ok=POSITIVE, unit="s"),
+        duration_s=enc.tca_s + t.number("after_s", 300.0, ok=POSITIVE, unit="s") + END_MARGIN_S,
         weight=enc.weight,
         notes=(
             f"seed {seed}, draw {enc.draws}: Lincoln encounter, CPA at {enc.tca_s:.1f} s,"
