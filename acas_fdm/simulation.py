@@ -132,14 +132,14 @@ def _stop_on_signals() -> Iterator[None]:
 
 def batch_key(scenario: Scenario, model: Model | None = None) -> tuple[object, ...]:
     """Scenarios with the same key fly together in :func:`run_batch`: the same model,
-    number of aircraft, cycle, route length and logic parameters but the detection range.
+    number of aircraft, cycle and logic parameters but the detection range (routes of any
+    length: shorter ones are padded, and padding changes no run's arithmetic).
     They may differ in the range, the duration, the aircraft (types, start states,
     routes, equipage, addresses), the seed and the reference point."""
     return (
         (model or scenario.model).value,
         scenario.n,
         scenario.cycle_s,
-        max((len(s.route) for s in scenario.aircraft), default=0),
         replace(scenario.logic, range_m=0.0),
     )
 

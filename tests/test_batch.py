@@ -4,6 +4,7 @@ the result, reports and runs.csv row it gives alone; finished runs leave the bat
 from __future__ import annotations
 
 import csv
+import tomllib
 from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Any
@@ -276,3 +277,21 @@ def test_logic_commands_of_a_batch_are_those_of_each_run(params: LogicParams) ->
         np.testing.assert_array_equal(avo.potential.u[b], avo_1.potential.u)
     if params.resolver is not Resolver.NONE:
         assert (avo.mode[1:] != MODE_NONE).any()  # the sample avoids
+
+
+def test_runs_with_routes_of_different_lengths_fly_together(tmp_path: Path) -> None:
+    """Lincoln encounters have routes of 2 to 7 waypoints: padded in a batch, each run's
+    reports are byte-identical to the run flown alone."""
+    doc = tomllib.loads((ROOT / "scenarios" / "lincoln.toml").read_text())
+    scenarios = []
+    for seed in range(6):
+        doc["seed"] = seed
+        scenarios.append(parse_scenario(doc, ROOT / "scenarios" / "lincoln.toml", "lincoln"))
+    assert len({max(len(a.route) for a in s.aircraft) for s in scenarios}) > 1
+    outs = [tmp_path / f"batched{k}" for k in range(len(scenarios))]
+    run_batch(scenarios, out_dirs=outs)
+    for k in (0, 5):
+        alone = tmp_path / f"alone{k}"
+        run(scenarios[k], out_dir=alone)
+        for name in ("trajectory.csv", "events.csv", "pairs.csv", "summary.csv", "run.csv"):
+            assert (alone / name).read_bytes() == (outs[k] / name).read_bytes(), (k, name)
