@@ -285,12 +285,17 @@ _CUMULATIVE: dict[tuple[int, int], list[float]] = {}
 
 def _draw_column(counts: F64, j: int, rng: np.random.Generator) -> int:
     """``_draw(counts[:, j], rng)`` (the same bin for the same random number), cached."""
+    cum = _cumulative(counts, j)
+    return bisect.bisect_right(cum, rng.random() * cum[-1])
+
+
+def _cumulative(counts: F64, j: int) -> list[float]:
     key = (id(counts), j)
     cum = _CUMULATIVE.get(key)
     if cum is None:
         cum = np.cumsum(counts[:, j]).tolist()
         _CUMULATIVE[key] = cum
-    return bisect.bisect_right(cum, rng.random() * cum[-1])
+    return cum
 
 
 def sample_initial(
@@ -371,12 +376,7 @@ def initial_marginals(model: LincolnModel) -> list[F64]:
 
 
 def _has_counts(counts: F64, j: int) -> bool:
-    key = (id(counts), j)
-    cum = _CUMULATIVE.get(key)
-    if cum is None:
-        cum = np.cumsum(counts[:, j]).tolist()
-        _CUMULATIVE[key] = cum
-    return cum[-1] > 0.0
+    return _cumulative(counts, j)[-1] > 0.0
 
 
 def sample_transitions(
