@@ -1,9 +1,25 @@
 """Flight plans: which waypoint each aircraft flies to, and when it has flown its route.
 
 A waypoint is captured when the aircraft is within ``capture_m`` of it or has passed
-abeam (along-track distance to go <= 0). The final waypoint counts as the destination
-*reached* only when captured within ``capture_m`` horizontally or passed abeam within
-``destination_tolerance_m``; after it the aircraft holds its track and altitude.
+abeam (along-track distance to go on its leg <= 0); an intermediate waypoint is then
+sequenced (the next leg starts at it). The final waypoint counts as the destination
+*reached* when captured within ``capture_m`` horizontally or passed abeam within
+``destination_tolerance_m``. Passed abeam farther out (pushed aside by an avoidance), it
+is not given up: as an FMS would, the aircraft gets a *direct-to* leg from its present
+position to it and flies there, and the reach time and the flown path are measured to
+the point where it captures it (so the path deviation is over the route actually flown).
+
+The orbit guard: a waypoint inside the aircraft's turn radius can be circled for ever,
+passed abeam on every direct-to leg. On a direct-to leg, passing abeam within
+``direct_to_tolerance_m`` (default 2 x ``capture_m``, 4 NM) counts as reached, and at most
+``max_direct_to`` (3) direct-to legs are flown: the aircraft that passes abeam beyond the
+tolerance on the last one has missed its destination (not reached; its path is measured
+to the end of the run). Each direct-to leg starts where the previous one was passed, so
+the guard bounds the detour to a few turns, whatever the run's length.
+
+Once the route is flown (reached or missed) the aircraft holds the planned final course
+(from the final leg's start through the final waypoint, not the course of a direct-to
+leg) and the final waypoint's altitude.
 """
 
 from __future__ import annotations
@@ -27,10 +43,16 @@ class Routes:
         *,
         capture_m: float = 2.0 * 1852.0,
         destination_tolerance_m: float = 2.0 * 1852.0,
+        direct_to_tolerance_m: float | None = None,
+        max_direct_to: int = 3,
     ) -> None:
         self.params = params
         self.capture_m = capture_m
         self.tol_m = destination_tolerance_m
+        self.direct_tol_m = (
+            2.0 * capture_m if direct_to_tolerance_m is None else direct_to_tolerance_m
+        )
+        self.max_direct_to = max_direct_to
         n = len(specs)
         m = max(len(s.route) for s in specs) if specs else 0
         self.wps = np.zeros((n, m, 3))
@@ -49,12 +71,15 @@ class Routes:
         self.done = np.zeros(n, dtype=bool)  # route flown (reached or missed)
         self.reached = np.zeros(n, dtype=bool)
         self.reached_time_s = np.full(n, np.nan)
+        self.direct_to = np.zeros(n, dtype=np.int64)  # direct-to legs to the final waypoint
         self.hold_alt = np.zeros(n)
         self.alt_plan = self.start[:, 2].copy()  # shadow of the planned altitude profile
         legs = np.concatenate([self.start[:, None, :2], self.wps[:, :, :2]], axis=1)
         seg = np.linalg.norm(np.diff(legs, axis=1), axis=-1)
         mask = np.arange(m)[None, :] < self.count[:, None]
         self.planned_length_m = (seg * mask).sum(axis=1)
+        # Where the planned final leg starts (the previous waypoint, or the start).
+        self.final_leg_start = legs[np.arange(n), np.maximum(self.count - 1, 0)].copy()
         # The planned path over the ground, for the cross-track deviation: segment k from
         # legs[:, k] to legs[:, k + 1] (k < count), the final one continued as a ray (the
         # aircraft flies on along its final course).
@@ -77,9 +102,11 @@ class Routes:
             "done",
             "reached",
             "reached_time_s",
+            "direct_to",
             "hold_alt",
             "alt_plan",
             "planned_length_m",
+            "final_leg_start",
             "seg_a",
             "seg_d",
             "seg_ok",
@@ -106,9 +133,10 @@ class Routes:
         return self.wps[self.rows, k]
 
     def update(self, time_s: float, pos_m: F64) -> F64:
-        """Advance waypoints captured by the current positions (possibly several).
-        Returns, per aircraft, the distance still to go to the final waypoint when it
-        was captured at this call (0 otherwise): the rest of the flown path."""
+        """Advance waypoints captured by the current positions (possibly several); give a
+        direct-to leg to an aircraft that passed its final waypoint abeam out of tolerance.
+        Returns, per aircraft, the distance still to go to the final waypoint when it was
+        reached at this call (0 otherwise): the rest of the flown path."""
         rest = np.zeros(len(self.idx))
         for _ in range(int(self.count.max(initial=0))):
             active = ~self.done
@@ -121,24 +149,31 @@ class Routes:
             leg_len = np.sqrt(leg[:, 0] * leg[:, 0] + leg[:, 1] * leg[:, 1])
             along = np.einsum("ij,ij->i", to_go, leg) / np.where(leg_len > 0, leg_len, 1.0)
             passed = (along <= 0.0) & (leg_len > 0)
-            captured = active & ((dist <= self.capture_m) | passed)
+            near = dist <= self.capture_m
+            captured = active & (near | passed)
             if not captured.any():
                 return rest
             self._plan = None  # the plan changes only here
             final = captured & (self.idx == self.last)
-            rest = np.where(final, dist, rest)
-            ok = final & ((dist <= self.capture_m) | (dist <= self.tol_m))
+            tol = np.where(self.direct_to > 0, self.direct_tol_m, self.tol_m)
+            ok = final & (near | (dist <= tol))
+            retry = final & ~ok & (self.direct_to < self.max_direct_to)
+            ended = final & ~retry  # reached, or missed for good
+            rest = np.where(ok, dist, rest)
             self.reached |= ok
             self.reached_time_s = np.where(ok, time_s, self.reached_time_s)
-            self.hold_alt = np.where(final, self.target()[:, 2], self.hold_alt)
-            self.done |= final
+            self.hold_alt = np.where(ended, self.target()[:, 2], self.hold_alt)
+            self.done |= ended
+            self.direct_to = np.where(retry, self.direct_to + 1, self.direct_to)
             moving = captured & ~final
-            self.leg_start = np.where(moving[:, None], tgt, self.leg_start)
+            start = np.where(moving[:, None], tgt, self.leg_start)
+            start = np.where(retry[:, None], pos_m[:, :2], start)  # direct-to from here
+            self.leg_start = np.where(ended[:, None], self.final_leg_start, start)
             self.idx = np.where(moving, self.idx + 1, self.idx)
         return rest
 
     def plan(self) -> Plan:
-        """Next waypoint; once the route is flown, a point far along the final leg's
+        """Next waypoint; once the route is flown, a point far along the planned final
         course (the aircraft flies on along its plan, not along its current track).
         Kept (read-only arrays) until :meth:`update` captures a waypoint."""
         if self._plan is None:

@@ -17,8 +17,9 @@ whose two runs are both ``ok`` count (``failed`` says how many were left out). C
   vertically at all times; ``nuisance_pct``: the weighted share of those in which an
   aircraft was moved more than 1 NM laterally (``max_xtrack_nm``) or 300 ft vertically
   (``max_alt_dev_ft``) from its plan;
-- ``not_reached``: encounters in which an aircraft did not reach its destination (pushed
-  more than 2 NM abeam of its last waypoint, or not there by the end of the run);
+- ``not_reached``: encounters in which an aircraft did not reach its destination by the
+  end of the run (one pushed more than 2 NM abeam of its last waypoint flies a direct-to
+  leg back to it, :mod:`acas_fdm.routes`, and misses it for good only after three);
 - ``max_deviation_pct_max``, ``max_alt_dev_ft_max``, ``max_xtrack_nm_max``: the worst over
   the encounters; ``mean_deviation_pct``: the mean over encounters of the run's mean (over
   the aircraft that reached their destination).
