@@ -4,6 +4,9 @@ paper's "conflict", tau and s included) and NMAC (ACAS sense), per pair, as even
 LoS and NMAC are checked continuously between two cycles under straight-line motion
 of the relative position (a 10 s cycle moves a head-on pair by 4 km); the protection
 volume is checked at the cycle samples.
+
+Per aircraft, the stability of its manoeuvres (:class:`ManoeuvreMonitor`): reversals of
+its bank and of its vertical speed, counted with hysteresis at the cycle samples.
 """
 
 from __future__ import annotations
@@ -15,7 +18,7 @@ from numpy.typing import NDArray
 
 from acas_fdm.logic.field import PairParameters
 from acas_fdm.logic.params import LogicParams
-from acas_fdm.units import FT
+from acas_fdm.units import DEG, FPM, FT
 
 F64 = NDArray[np.float64]
 B = NDArray[np.bool_]
@@ -23,6 +26,11 @@ B = NDArray[np.bool_]
 NMAC_H_M = 500.0 * FT
 NMAC_V_M = 100.0 * FT
 KINDS = ("los", "protection", "nmac")
+# Reversal thresholds: a bank reversal is a turn from beyond +5 deg of bank to beyond
+# -5 deg or back; a vertical-speed reversal from beyond +500 ft/min to beyond -500 ft/min
+# or back.
+BANK_REVERSAL_RAD = 5.0 * DEG
+VS_REVERSAL_MPS = 500.0 * FPM
 
 
 def min_horizontal_while_vertical(r0: F64, r1: F64, v_limit_m: float | F64) -> tuple[F64, F64]:
@@ -242,3 +250,56 @@ class SeparationMonitor:
                 out.append(e)
             st.open[run] = False
         return out
+
+
+class ReversalCounter:
+    """Sign reversals of one signal per row, with hysteresis: a reversal counts when the
+    signal goes from beyond ``+threshold`` to beyond ``-threshold`` or back; what stays
+    within the band (noise around zero, the start of a manoeuvre, a return to level)
+    changes nothing."""
+
+    def __init__(self, rows: int, threshold: float) -> None:
+        self.threshold = threshold
+        self.side = np.zeros(rows, dtype=np.int8)  # last side beyond the band, 0 if none yet
+        self.count = np.zeros(rows, dtype=np.int64)
+
+    def update(self, value: F64) -> None:
+        side = np.where(value > self.threshold, 1, np.where(value < -self.threshold, -1, 0))
+        side = side.astype(np.int8)
+        self.count += (side != 0) & (self.side != 0) & (side != self.side)
+        self.side = np.where(side != 0, side, self.side)
+
+    def keep(self, rows: NDArray[np.intp]) -> None:
+        self.side = self.side[rows]
+        self.count = self.count[rows]
+
+
+def count_reversals(samples: F64, threshold: float) -> NDArray[np.int64]:
+    """Reversals (as :class:`ReversalCounter` counts them) of each column of ``samples``
+    (T, rows), or of a single series (T,)."""
+    x = np.asarray(samples, dtype=float)
+    series = x.reshape(len(x), -1)
+    counter = ReversalCounter(series.shape[1], threshold)
+    for row in series:
+        counter.update(row)
+    return counter.count.reshape(x.shape[1:])
+
+
+class ManoeuvreMonitor:
+    """Per aircraft (rows of a batch): reversals of the bank (``bank_rad``, right wing down
+    positive: the turn's sense, in both dynamics models) beyond :data:`BANK_REVERSAL_RAD`
+    and of the vertical speed beyond :data:`VS_REVERSAL_MPS`, over the whole run (the
+    plan's own turns and climb-descents count too: compare with the unequipped run)."""
+
+    def __init__(self, rows: int) -> None:
+        self.bank = ReversalCounter(rows, BANK_REVERSAL_RAD)
+        self.vs = ReversalCounter(rows, VS_REVERSAL_MPS)
+
+    def update(self, bank_rad: F64, vs_mps: F64) -> None:
+        self.bank.update(bank_rad)
+        self.vs.update(vs_mps)
+
+    def keep(self, rows: NDArray[np.intp]) -> None:
+        """Keep only the aircraft ``rows`` (the runs of a batch still flying)."""
+        self.bank.keep(rows)
+        self.vs.keep(rows)

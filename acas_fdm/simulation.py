@@ -28,7 +28,7 @@ from acas_fdm.guidance import EnvelopeArrays, GuidanceParams, setpoints
 from acas_fdm.io.reports import EVENT_COLUMNS, EXTRA_COLUMNS, ReportWriter, fmt
 from acas_fdm.logic.resolve import Plan, Traffic, commands
 from acas_fdm.logic.sliding import MODE_NAMES
-from acas_fdm.monitor import Event, SeparationMonitor
+from acas_fdm.monitor import Event, ManoeuvreMonitor, SeparationMonitor
 from acas_fdm.routes import Routes
 from acas_fdm.scenario import Equipage, Model, Scenario
 from acas_fdm.units import FPM, FT, KT, NM
@@ -56,6 +56,8 @@ class AircraftSummary:
     max_alt_dev_ft: float
     max_xtrack_nm: float  # largest horizontal distance from the planned path
     avoiding_s: float
+    bank_reversals: int  # turns reversed (beyond +5 deg of bank to beyond -5 deg, or back)
+    vs_reversals: int  # vertical speed reversed (beyond +-500 ft/min, as the bank)
 
 
 @dataclass(slots=True, kw_only=True)
@@ -100,6 +102,14 @@ class RunResult:
     @property
     def max_xtrack_nm(self) -> float:
         return max((a.max_xtrack_nm for a in self.aircraft), default=0.0)
+
+    @property
+    def max_bank_reversals(self) -> int:
+        return max((a.bank_reversals for a in self.aircraft), default=0)
+
+    @property
+    def max_vs_reversals(self) -> int:
+        return max((a.vs_reversals for a in self.aircraft), default=0)
 
 
 def make_dynamics(model: Model, frame: LocalFrame, workers: int = 1) -> Dynamics:
@@ -217,6 +227,7 @@ def run_batch(
     address = np.array([s.address for s in specs], dtype=np.int64)
     routes = Routes(specs, params)
     monitor = SeparationMonitor(params, n, n_runs)
+    manoeuvres = ManoeuvreMonitor(n_runs * n)
     dt = first.cycle_s
     # The active runs (indices into ``scenarios``), their last cycle and range.
     active = np.arange(n_runs)
@@ -249,6 +260,7 @@ def run_batch(
                     int(pos),
                     routes,
                     stats,
+                    manoeuvres,
                     rows,
                     outs[b],
                 )
@@ -324,6 +336,7 @@ def run_batch(
                     stats.max_alt_dev, np.abs(state.pos_m[:, 2] - routes.alt_plan)
                 )
                 stats.max_xtrack = np.maximum(stats.max_xtrack, routes.cross_track_m(state.pos_m))
+                manoeuvres.update(state.bank_rad, state.vel_mps[:, 2])
                 ending = last_cycle[active] == k
                 f = avo.force.reshape(n_act * n, 3)
                 avoiding = f[:, 0] * f[:, 0] + f[:, 1] * f[:, 1] + f[:, 2] * f[:, 2] > 0.0
@@ -366,6 +379,7 @@ def run_batch(
                     routes.keep(rows_kept)
                     monitor.select(keep)
                     stats.keep(rows_kept)
+                    manoeuvres.keep(rows_kept)
                     env = env.rows(rows_kept)
                     cooperative = cooperative[rows_kept]
                     address = address[rows_kept]
@@ -453,6 +467,7 @@ def _result(
     pos: int,
     routes: Routes,
     stats: _Stats,
+    manoeuvres: ManoeuvreMonitor,
     rows: slice,
     out_dir: Path | None,
 ) -> RunResult:
@@ -489,6 +504,8 @@ def _result(
     max_alt_dev = stats.max_alt_dev[rows]
     max_xtrack = stats.max_xtrack[rows]
     avoiding_s = stats.avoiding_s[rows]
+    bank_reversals = manoeuvres.bank.count[rows]
+    vs_reversals = manoeuvres.vs.count[rows]
     for i, s in enumerate(scenario.aircraft):
         planned = float(planned_m[i])
         result.aircraft.append(
@@ -507,6 +524,8 @@ def _result(
                 max_alt_dev_ft=float(max_alt_dev[i] / FT),
                 max_xtrack_nm=float(max_xtrack[i] / NM),
                 avoiding_s=float(avoiding_s[i]),
+                bank_reversals=int(bank_reversals[i]),
+                vs_reversals=int(vs_reversals[i]),
             )
         )
     return result
@@ -632,6 +651,8 @@ SUMMARY_COLUMNS = [
     "max_alt_dev_ft",
     "max_xtrack_nm",
     "avoiding_s",
+    "bank_reversals",
+    "vs_reversals",
     "status",
 ]
 
@@ -683,6 +704,8 @@ def _write_tables(
             fmt(a.max_alt_dev_ft, 1),
             fmt(a.max_xtrack_nm, 3),
             fmt(a.avoiding_s, 1),
+            str(a.bank_reversals),
+            str(a.vs_reversals),
             result.status,
         ]
         for a in result.aircraft
