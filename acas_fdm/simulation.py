@@ -54,6 +54,9 @@ class AircraftSummary:
     max_abs_n_minus_1: float
     max_vs_fpm: float
     max_alt_dev_ft: float
+    # How much further from its starting altitude the aircraft went than its plan did
+    # (max |z - z0| minus the plan's max |z_plan - z0|): the excursion avoidance added.
+    max_alt_excess_ft: float
     max_xtrack_nm: float  # largest horizontal distance from the planned path
     avoiding_s: float
     bank_reversals: int  # turns reversed (beyond +5 deg of bank to beyond -5 deg, or back)
@@ -98,6 +101,10 @@ class RunResult:
     @property
     def max_alt_dev_ft(self) -> float:
         return max((a.max_alt_dev_ft for a in self.aircraft), default=0.0)
+
+    @property
+    def max_alt_excess_ft(self) -> float:
+        return max((a.max_alt_excess_ft for a in self.aircraft), default=0.0)
 
     @property
     def max_xtrack_nm(self) -> float:
@@ -315,7 +322,12 @@ def run_batch(
                 )
                 accel_b, avo = commands(
                     traffic,
-                    _batch_plan(plan, shape),
+                    _batch_plan(
+                        replace(
+                            plan, planned_alt_m=routes.alt_plan, start_alt_m=routes.start[:, 2]
+                        ),
+                        shape,
+                    ),
                     params,
                     env.avoid_accel_max_mps2.reshape(shape),
                     range_m[active],
@@ -335,6 +347,9 @@ def run_batch(
                 stats.max_alt_dev = np.maximum(
                     stats.max_alt_dev, np.abs(state.pos_m[:, 2] - routes.alt_plan)
                 )
+                z0 = routes.start[:, 2]
+                stats.max_exc = np.maximum(stats.max_exc, np.abs(state.pos_m[:, 2] - z0))
+                stats.max_plan_exc = np.maximum(stats.max_plan_exc, np.abs(routes.alt_plan - z0))
                 stats.max_xtrack = np.maximum(stats.max_xtrack, routes.cross_track_m(state.pos_m))
                 manoeuvres.update(state.bank_rad, state.vel_mps[:, 2])
                 ending = last_cycle[active] == k
@@ -415,6 +430,8 @@ class _Stats:
     max_dn: F64
     max_vs: F64
     max_alt_dev: F64
+    max_exc: F64  # max |z - z0|
+    max_plan_exc: F64  # max |z_plan - z0|
     max_xtrack: F64
     avoiding_s: F64
 
@@ -425,6 +442,8 @@ class _Stats:
         self.max_dn = np.zeros(rows)
         self.max_vs = np.zeros(rows)
         self.max_alt_dev = np.zeros(rows)
+        self.max_exc = np.zeros(rows)
+        self.max_plan_exc = np.zeros(rows)
         self.max_xtrack = np.zeros(rows)
         self.avoiding_s = np.zeros(rows)
 
@@ -441,6 +460,8 @@ def _batch_plan(plan: Plan, shape: tuple[int, int]) -> Plan:
         speed_mps=plan.speed_mps.reshape(shape),
         planned_vs_mps=plan.planned_vs_mps.reshape(shape),
         leg_start_m=None if plan.leg_start_m is None else plan.leg_start_m.reshape(*shape, 2),
+        planned_alt_m=None if plan.planned_alt_m is None else plan.planned_alt_m.reshape(shape),
+        start_alt_m=None if plan.start_alt_m is None else plan.start_alt_m.reshape(shape),
     )
 
 
@@ -502,6 +523,7 @@ def _result(
     max_dn = stats.max_dn[rows]
     max_vs = stats.max_vs[rows]
     max_alt_dev = stats.max_alt_dev[rows]
+    alt_excess = stats.max_exc[rows] - stats.max_plan_exc[rows]
     max_xtrack = stats.max_xtrack[rows]
     avoiding_s = stats.avoiding_s[rows]
     bank_reversals = manoeuvres.bank.count[rows]
@@ -522,6 +544,7 @@ def _result(
                 max_abs_n_minus_1=float(max_dn[i]),
                 max_vs_fpm=float(max_vs[i] / FPM),
                 max_alt_dev_ft=float(max_alt_dev[i] / FT),
+                max_alt_excess_ft=float(alt_excess[i] / FT),
                 max_xtrack_nm=float(max_xtrack[i] / NM),
                 avoiding_s=float(avoiding_s[i]),
                 bank_reversals=int(bank_reversals[i]),
@@ -649,6 +672,7 @@ SUMMARY_COLUMNS = [
     "max_abs_n_minus_1",
     "max_vs_fpm",
     "max_alt_dev_ft",
+    "max_alt_excess_ft",
     "max_xtrack_nm",
     "avoiding_s",
     "bank_reversals",
@@ -702,6 +726,7 @@ def _write_tables(
             fmt(a.max_abs_n_minus_1, 4),
             fmt(a.max_vs_fpm, 1),
             fmt(a.max_alt_dev_ft, 1),
+            fmt(a.max_alt_excess_ft, 1),
             fmt(a.max_xtrack_nm, 3),
             fmt(a.avoiding_s, 1),
             str(a.bank_reversals),

@@ -214,6 +214,18 @@ LOGIC_OPTIONS = [
     LogicParams(saturation=Saturation.URGENCY, threshold_rule=ThresholdRule.EXPLICIT),
     LogicParams(resolver=Resolver.REPULSIVE),
     LogicParams(resolver=Resolver.NONE),
+    # Issue 9's options: release, signing by the miss, the band, the passive split.
+    LogicParams(
+        release_miss_low=1.0,
+        release_miss_high=1.5,
+        release_isolated_only=True,
+        passive_by_miss=True,
+        normal_blend=0.05,
+        vertical_split_passive=True,
+        vertical_band_m=300.0,
+        vertical_band_per_threat_m=300.0,
+    ),
+    LogicParams(sign_by=SignBy.MISS, release_miss_low=0.5, release_miss_high=2.0),
 ]
 
 
@@ -246,6 +258,8 @@ def _random_runs(rng: np.random.Generator, runs: int, n: int) -> tuple[Traffic, 
         speed_mps=spd,
         planned_vs_mps=np.full((runs, n), 8.0),
         leg_start_m=pos[..., :2] * 1.1,
+        planned_alt_m=pos[..., 2] + rng.uniform(-800.0, 800.0, (runs, n)),
+        start_alt_m=pos[..., 2] + rng.uniform(-800.0, 800.0, (runs, n)),
     )
     return traffic, plan
 

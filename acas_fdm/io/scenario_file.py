@@ -114,6 +114,7 @@ LOGIC_NUMBERS: dict[str, tuple[str, float, _Range, str]] = {
     "att_vs_time_constant_s": ("att_vs_time_constant_s", 1.0, POSITIVE, "s"),
     "att_accel_max_mps2": ("att_accel_max_mps2", 1.0, POSITIVE, "m/s^2"),
     "grad_guard": ("grad_guard", 1.0, NON_NEGATIVE, ""),
+    "vertical_band_ft": ("vertical_band_m", FT, NON_NEGATIVE, "ft"),
 }
 _LOGIC_TOP_LEVEL = {"resolver"}  # LogicParams fields set from top-level keys
 

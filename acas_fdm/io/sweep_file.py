@@ -9,7 +9,8 @@ Format (every key of ``[sweep]`` but ``base``/the inline scenario is optional)::
     base = "convergence-8.toml"  # a scenario file, relative to this file; without it the
                                  # rest of this file (outside [sweep]) is the base scenario
     out = "reports/figure11"     # relative to the current directory; default reports/<name>
-    seeds = 10                   # a count (seeds 0 .. 9) or a list of integers >= 0
+    seeds = 10                   # a count (seeds 0 .. 9), a list of integers >= 0 or
+                                 # { start = 100, stop = 199, step = 1 }
     models = ["pointmass"]       # a string or a list; default: the base scenario's model
     resolvers = ["sff"]          # a string or a list; default: the base scenario's resolver
     plot = true                  # write the Figure 11 plots (the CLI's --no-plot overrides)
@@ -334,6 +335,14 @@ def parse_sweep(data: Mapping[str, Any], source: Path, base_dir: Path | None = N
                 source, "sweep.seeds", f"expected a count in [1, {RANGE_MAX_VALUES}] or a list"
             )
         seeds = tuple(range(seeds_raw))
+    elif isinstance(seeds_raw, dict):
+        # { start, stop, step } of integers: seeds start, start + step, ... <= stop.
+        values = _range_values(source, "sweep.seeds", seeds_raw)
+        if not all(isinstance(v, int) and v >= 0 for v in values):
+            raise InputError(
+                source, "sweep.seeds", "expected integers >= 0 for start, stop and step"
+            )
+        seeds = tuple(int(v) for v in values)
     elif isinstance(seeds_raw, list) and seeds_raw:
         for i, s in enumerate(seeds_raw):
             if isinstance(s, bool) or not isinstance(s, int) or s < 0:
@@ -345,7 +354,9 @@ def parse_sweep(data: Mapping[str, Any], source: Path, base_dir: Path | None = N
         seeds = tuple(seeds_raw)
     else:
         raise InputError(
-            source, "sweep.seeds", f"expected a count or a non-empty list, got {seeds_raw!r}"
+            source,
+            "sweep.seeds",
+            f"expected a count, a non-empty list or {{ start, stop, step }}, got {seeds_raw!r}",
         )
 
     models = _string_list(

@@ -269,10 +269,47 @@ def _potential(
     eta = eta_p[dom] * eta_scale
     du_dp = np.where(p > p0, -eta * p0 / (p - p0) ** 2, np.nan)
     grad = du_dp[..., None] * g_p
-    gx, gy, gz = g_p[..., 0], g_p[..., 1], g_p[..., 2]
-    norm = np.sqrt(gx * gx + gy * gy + gz * gz)[..., None]  # |g_p|
-    normal = np.where(norm > 0.0, -g_p / np.where(norm > 0.0, norm, 1.0), 0.0)
+    normal = _unit_normal(g_p)
+    if params.normal_blend > 0.0:
+        normal = _blended_normal(normal, terms, x, (g_tau, g_s, g_d), params.normal_blend)
     return Potential(u=u, u_raw=u_raw, dominant=dom, grad=grad, normal=normal, active=u > 0.0)
+
+
+def _unit_normal(g: F64) -> F64:
+    """-g / |g| (0 where g is 0): the unit normal along the gradient of U."""
+    gx, gy, gz = g[..., 0], g[..., 1], g[..., 2]
+    norm = np.sqrt(gx * gx + gy * gy + gz * gz)[..., None]  # |g|
+    return np.where(norm > 0.0, -g / np.where(norm > 0.0, norm, 1.0), 0.0)
+
+
+def _blended_normal(
+    normal: F64, terms: F64, x: F64, grads: tuple[F64, F64, F64], blend: float
+) -> F64:
+    """The normal as a weighted mean of the terms' unit normals, each weighted by how
+    close it is to dominating: 1 for the dominating term, falling linearly to 0 at a
+    relative gap of ``blend`` (in U outside the protection volume, in p / p0 inside it).
+
+    U = max(U^tau, U^s, U^d) has a kink where two terms cross: the dominating term's
+    gradient, alone, jumps there (a sign decided at a threshold, and chatter in flight);
+    the blend is continuous. Weights are symmetric in (i, j) and each term's normal is
+    odd, so the pair's normals stay exact negations."""
+    inside = (x <= 1.0).any(axis=-1, keepdims=True)
+    x_min = np.min(x, axis=-1, keepdims=True)
+    u_top = np.max(np.where(np.isfinite(terms), terms, 0.0), axis=-1, keepdims=True)
+    with np.errstate(all="ignore"):
+        w_in = 1.0 - (x - x_min) / (blend * x_min)
+        w_out = np.where(u_top > 0.0, 1.0 - (u_top - terms) / (blend * u_top), 0.0)
+    w = np.clip(np.where(inside, w_in, w_out), 0.0, 1.0)
+    w = np.where(np.isfinite(w), w, 0.0)
+    total = np.zeros_like(normal)
+    for k in (TAU, S, DIST):
+        g = grads[k]
+        ok = np.isfinite(g).all(axis=-1, keepdims=True)
+        total = total + w[..., k : k + 1] * np.where(ok, _unit_normal(np.where(ok, g, 0.0)), 0.0)
+    tx, ty, tz = total[..., 0], total[..., 1], total[..., 2]
+    norm = np.sqrt(tx * tx + ty * ty + tz * tz)[..., None]
+    # Opposed normals cancelling (or no weight at all): keep the dominating one.
+    return np.where(norm > 1e-6, total / np.where(norm > 1e-6, norm, 1.0), normal)
 
 
 def _pick(is_tau: B, is_s: B, values: F64) -> F64:

@@ -31,6 +31,11 @@ class SignBy(Enum):
     # the other, whatever the velocities (a one-way roundabout that never chatters).
     # Passive intruders are still signed by own velocity.
     LOS_RIGHT = "los_right"
+    # Every pair: the side that increases the predicted miss distance (own aircraft moves
+    # away from where the intruder will be at the closest point of approach); a tie (a
+    # predicted collision, miss within ``tie_tolerance``) uses the tie-break. Odd in
+    # (i, j), so cooperative pairs stay symmetrical.
+    MISS = "miss"
 
 
 class TieBreak(Enum):
@@ -104,6 +109,20 @@ class LogicParams:
     # scaled by |l . mean velocity direction|, a symmetric function of the pair.
     adaptive_blend_rad: float = 0.0
     raw_cap_factor: float = 100.0  # Saturation.URGENCY only
+    # Release of pairs that will not conflict: a pair's force is scaled by a fade from 1,
+    # where its predicted miss distance (scaled distance at the closest point of approach
+    # of the straight-line prediction, the pair's current distance if it is parting) is at
+    # most ``release_miss_low`` h0, to 0 from ``release_miss_high`` h0 (symmetric in the
+    # pair). ``release_miss_high <= release_miss_low``: off (the paper).
+    release_miss_low: float = 0.0
+    release_miss_high: float = 0.0
+    # Release only pairs alone: neither aircraft has any other threat (a potential > 0,
+    # closing); in a crowd every pair keeps its force.
+    release_isolated_only: bool = False
+    # Passive intruders signed by the predicted miss (as ``SignBy.MISS``) whatever
+    # ``sign_by``: the own aircraft takes full responsibility and never manoeuvres so as
+    # to reduce the predicted miss distance.
+    passive_by_miss: bool = False
     # Sliding direction strategy.
     sign_by: SignBy = SignBy.LOS_RIGHT
     tie_break: TieBreak = TieBreak.LOS_RIGHT
@@ -141,11 +160,22 @@ class LogicParams:
     # A pair that has passed (parting at about twice the speed) no longer counts.
     vertical_split_diverging_mps: float = 200.0 * 1852.0 / 3600.0
     vertical_split_fade_m: float = 1600.0 * 0.3048
+    # Split from passive intruders too (the own aircraft alone moves away vertically;
+    # no sense to share): full responsibility, where a level-off cannot help.
+    vertical_split_passive: bool = False
     # With the split on, the "climbing or descending" threshold for cooperative pairs
     # (at least ``vs_threshold_mps``): an aircraft splitting is not a climber to be
     # levelled off (measured: with 500 ft/min, level-off forces, which have no horizontal
     # part, take over the dense roundabout and n = 32 loses separation).
     split_vs_threshold_mps: float = 2100.0 * 0.3048 / 60.0
+    # Vertical band: whatever the avoidance demands, the vertical speed command keeps the
+    # aircraft within this distance of its planned altitude profile (the flight plan's
+    # altitude at this time, as the FMS knows it), approached at the altitude gain: a
+    # level change to a target (plan +- band), captured and held, then returned. 0: off.
+    vertical_band_m: float = 0.0
+    # ... widened by this for every threat beyond the first (a crowd needs room
+    # vertically; each aircraft counts its own threats: closing, potential > 0).
+    vertical_band_per_threat_m: float = 0.0
     # Attractive force (the paper's "autopilot"), never given by the paper.
     # A point attractor at a polygon's centre turns the roundabout into an orbit (the
     # ring trap); LEG follows the planned line and passes the centre abeam.
@@ -159,6 +189,10 @@ class LogicParams:
     # Cap while the strongest threat is saturated (interpolated on U / limit): a weaker
     # pull back to the plan while avoiding keeps a roundabout from tightening.
     att_accel_avoiding_mps2: float = 0.75
+    # The force's normal near a crossing of two potentials (where the dominating term
+    # changes): a blend of the terms' normals over this relative gap (0: the dominating
+    # term alone, the paper, whose normal jumps at the crossing).
+    normal_blend: float = 0.0
     # Gradient guard: |q| = |r^T D w| floor relative to d * |w| (tau near CPA).
     grad_guard: float = 1e-3
     resolver: Resolver = Resolver.SFF

@@ -8,7 +8,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import NDArray
 
-from acas_fdm.logic.attractive import attractive_force
+from acas_fdm.logic.attractive import attractive_force, desired_vertical_speed
 from acas_fdm.logic.field import (
     PairParameters,
     Potential,
@@ -53,6 +53,10 @@ class Plan:
     speed_mps: F64  # (N,) planned speed
     planned_vs_mps: F64  # (N,) planned climb/descent rate magnitude
     leg_start_m: F64 | None = None  # (N, 2) start of the current leg (east, north)
+    # (N,) altitude of the planned vertical profile now, and where the route started: the
+    # vertical band spans the planned altitudes between them.
+    planned_alt_m: F64 | None = None
+    start_alt_m: F64 | None = None
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -108,6 +112,9 @@ def avoidance(
         # approach, q ~ 0, is still avoided).
         dw = np.sqrt(np.einsum("...ijk,...ijk->...ij", pp.w * scale_vector(params), pp.w))
         avoiding &= pp.q <= params.grad_guard * pp.d * dw
+    fade = release(pp, pp, pot.u_raw, visible, params)
+    if fade is not None:
+        avoiding &= fade > 0.0
     level_speed = np.zeros(pair_shape)
     if not avoiding.any():
         # Nobody avoids: every pair force is zero whatever its direction.
@@ -163,6 +170,8 @@ def avoidance(
     if params.saturation is Saturation.URGENCY:
         raw = np.minimum(pot.u_raw, params.raw_cap_factor * u_max_mps2[..., :, None])
         magnitude = np.where(mode == MODE_LEVEL_OFF, magnitude, raw)
+    if fade is not None:
+        magnitude = magnitude * fade
     pair_force = np.where(avoiding[..., None], unit * magnitude[..., None], 0.0)
     mode = np.where(avoiding, mode, MODE_NONE)
     force = pair_force.sum(axis=-2)  # over the intruders j of each own aircraft i
@@ -173,6 +182,82 @@ def avoidance(
     return Avoidance(
         force=force, pair_force=pair_force, mode=mode, pairs=pp, potential=pot, visible=visible
     )
+
+
+def release(
+    pp: PairParameters, judged: PairParameters, u_raw: F64, visible: B, params: LogicParams
+) -> F64 | None:
+    """(N, N) factor on each pair's force (:func:`release_fade` of the pairs ``judged``,
+    the actual ones or as if flying level), 1 for pairs in a crowd when
+    ``release_isolated_only``; None when the release is off. Symmetric in (i, j)."""
+    fade = release_fade(judged, params)
+    if fade is None or not params.release_isolated_only:
+        return fade
+    # Only a pair alone: neither aircraft has another threat (judged alike by both, from
+    # the same picture). In a crowd, a pair released on its prediction is pushed back
+    # into conflict by the forces of the others.
+    threat = (u_raw > 0.0) & visible & pp.offdiag
+    if params.ignore_diverging:
+        threat &= pp.q <= 0.0
+    count = threat.sum(axis=-1)
+    others_own = count[..., :, None] - threat
+    others_oth = count[..., None, :] - threat.swapaxes(-1, -2)
+    return np.where((others_own > 0) | (others_oth > 0), 1.0, fade)
+
+
+def release_fade(pp: PairParameters, params: LogicParams) -> F64 | None:
+    """(N, N) factor on each pair's force from its predicted miss distance (see
+    ``LogicParams.release_miss_low``), symmetric in (i, j); None when the release is off.
+
+    The miss is the scaled distance at the closest point of approach of the straight-line
+    prediction, ``sqrt(d^2 - q^2 / (w^T D w))`` for a closing pair, ``d`` for a parting one.
+    """
+    lo, hi = params.release_miss_low, params.release_miss_high
+    if hi <= lo:
+        return None
+    dw = pp.w * scale_vector(params)
+    wdw = np.einsum("...ijk,...ijk->...ij", dw, pp.w)
+    closing = (pp.q < 0.0) & (wdw > 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        miss2 = np.where(closing, pp.d2 - pp.q * pp.q / np.where(closing, wdw, 1.0), pp.d2)
+    miss = np.sqrt(np.maximum(miss2, 0.0))
+    return np.clip((hi * params.h0_m - miss) / ((hi - lo) * params.h0_m), 0.0, 1.0)
+
+
+def vertical_band(
+    accel_mps2: F64, traffic: Traffic, plan: Plan, params: LogicParams, avo: Avoidance
+) -> F64:
+    """The commands with their vertical part clipped so that the vertical speed they lead
+    to keeps the aircraft within ``params.vertical_band_m`` of the altitudes its plan
+    spans (between the route's start and the planned profile now): an avoidance climbs or
+    descends at most that far beyond what the plan itself flies, is held at the edge, and
+    returns when the attraction takes it back. Holding level while the plan climbs stays
+    inside (it never goes further from the start than the plan), so the band never drives
+    an aircraft towards a threat it holds for. The edge is approached at the altitude
+    gain (plus the plan's own rate where the plan is the edge)."""
+    if params.vertical_band_m <= 0.0 or plan.planned_alt_m is None or plan.start_alt_m is None:
+        return accel_mps2
+    z = traffic.pos_m[..., 2]
+    vz = traffic.vel_mps[..., 2]
+    z_plan = plan.planned_alt_m
+    # The planned profile's vertical speed now (as Routes flies it).
+    vz_plan = desired_vertical_speed(plan.target_m[..., 2] - z_plan, plan.planned_vs_mps, params)
+    gain = params.att_alt_gain_per_s
+    band: F64 | float = params.vertical_band_m
+    if params.vertical_band_per_threat_m > 0.0:
+        threat = (avo.potential.u_raw > 0.0) & avo.visible & (avo.pairs.q <= 0.0)
+        extra = np.maximum(threat.sum(axis=-1) - 1, 0)
+        band = params.vertical_band_m + params.vertical_band_per_threat_m * extra
+    z0 = plan.start_alt_m
+    # The band's edges, and how fast they move (with the plan where it is the outer one).
+    hi, lo = np.maximum(z0, z_plan) + band, np.minimum(z0, z_plan) - band
+    vs_hi = np.where(z_plan > z0, vz_plan, 0.0) + gain * (hi - z)
+    vs_lo = np.where(z_plan < z0, vz_plan, 0.0) + gain * (lo - z)
+    t = params.att_vs_time_constant_s
+    az = np.clip(accel_mps2[..., 2], (vs_lo - vz) / t, (vs_hi - vz) / t)
+    out = accel_mps2.copy()
+    out[..., 2] = az
+    return out
 
 
 def commands(
@@ -228,7 +313,7 @@ def commands(
             demand = (sense * params.vertical_split_rate_mps - vz) / params.att_vs_time_constant_s
             att = att.copy()
             att[..., 2] = np.where(splitting, demand, att[..., 2])
-    return att + avo.force, avo
+    return vertical_band(att + avo.force, traffic, plan, params, avo), avo
 
 
 def vertical_split(
@@ -265,12 +350,15 @@ def vertical_split(
         # this never splits) and not parting fast (a pair that has passed).
         & (h2 < params.vertical_split_near_m**2)
         & (rdot_h < params.vertical_split_diverging_mps * np.sqrt(h2))
-        & traffic.cooperative[..., None, :]
+        & (traffic.cooperative[..., None, :] | params.vertical_split_passive)
         & traffic.cooperative[..., :, None]
         & (np.abs(pp.r[..., 2]) < params.vertical_split_band_m)
         & (u_level >= params.vertical_split_level * u_max_mps2[..., :, None])
     )
     weight = np.where(applies, u_level, 0.0)
+    fade = release(avo.pairs, pp, avo.potential.u_raw, avo.visible, params)  # level flight
+    if fade is not None:
+        weight = weight * fade
     total = weight.sum(axis=-1)  # over the intruders j
     # The weighted mean sense: +-1 against threats all on one side, about 0 between
     # threats above and below (hold there rather than chatter between them).

@@ -142,6 +142,11 @@ def sliding_directions(
     h_sign = np.where(tie, tie_sign, _sign(proj))
     if params.sign_by is SignBy.LOS_RIGHT:
         h_sign = np.where(coop, 1.0, h_sign)
+    if params.sign_by is SignBy.MISS or params.passive_by_miss:
+        m_sign, m_tie = _miss_signs(l_hat, r, vel_mps, tie_sign, params)
+        by_miss = True if params.sign_by is SignBy.MISS else ~coop
+        h_sign = np.where(by_miss, m_sign, h_sign)
+        tie = np.where(by_miss, m_tie, tie)
     horizontal = h_sign[..., None] * l_hat
 
     # Vertical: climbing or descending towards the other.
@@ -199,6 +204,26 @@ def sliding_directions(
     unit = np.where(vertical_ok[..., None], vertical, horizontal)
     mode = np.where(vertical_ok, MODE_LEVEL_OFF, np.where(tie, MODE_TIE, MODE_HORIZONTAL))
     return Directions(unit=unit, mode=mode.astype(np.int64), level_speed_mps=level_speed)
+
+
+def _miss_signs(
+    l_hat: F64, r: F64, vel_mps: F64, tie_sign: F64, params: LogicParams
+) -> tuple[F64, B]:
+    """(N, N) sign of ``l`` that moves own aircraft i away from where j will be, relative
+    to i, at their horizontal closest point of approach (straight-line prediction; now if
+    they are parting), and where that is a tie (the predicted miss is within
+    ``tie_tolerance`` of along the line of ``l``'s normal, or under a metre): there the
+    tie-break ``tie_sign`` decides. Odd in (i, j): ``m`` and ``l`` both change sign."""
+    w = vel_mps[..., None, :, :] - vel_mps[..., :, None, :]  # v_j - v_i
+    rx, ry, wx, wy = r[..., 0], r[..., 1], w[..., 0], w[..., 1]
+    ww = wx * wx + wy * wy
+    t_cpa = np.maximum(-(rx * wx + ry * wy) / np.where(ww > 1e-12, ww, 1.0), 0.0)
+    mx, my = rx + wx * t_cpa, ry + wy * t_cpa  # j relative to i at the CPA
+    m_norm = np.sqrt(mx * mx + my * my)
+    # Away from j's predicted position: along -m.
+    proj = -(l_hat[..., 0] * mx + l_hat[..., 1] * my)
+    tie = (np.abs(proj) <= params.tie_tolerance * m_norm) | (m_norm <= 1.0)
+    return np.where(tie, tie_sign, _sign(proj)), tie
 
 
 def split_senses(r: F64, address: I64) -> F64:

@@ -1,0 +1,265 @@
+"""Measure logic variants on every set at once (issue 9; docs/experiments.md, "Variants").
+
+Each variant is a set of ``[logic]`` overrides. For each set the script writes a sweep file
+in ``reports/variants/<set>/sweep.toml`` (the shipped base scenario, one configuration per
+variant, the unequipped reference beside it where the set needs one), runs it with
+``acas-fdm sweep`` (resumable: a finished run is not flown again) and prints one table row
+per variant and set.
+
+    python tools/variants.py --sets param,lincoln,poly16,poly32,poly100,fig11 \\
+        --variants best,release,band,all          # see VARIANTS below
+    python tools/variants.py --list               # the variants and their overrides
+
+Sets (point mass):
+- ``param``: scenarios/safety-encounters.toml's grid (2100 parametric encounters, six
+  HMD x VMD strata, one intruder in five passive), sff and none;
+- ``lincoln``: 2000 Lincoln-model encounters (scenarios/safety-lincoln.toml), sff and none;
+- ``mixed``: the held-out set (scenarios/safety-mixed.toml, 2400 encounters, 1-2 intruders,
+  half passive), sff and none;
+- ``poly16``, ``poly32``, ``poly100``: the convergence polygons at R = 40 NM, seeds 0-9;
+- ``fig11``: Figure 11's grid at R = 22-60 NM (n = 2, 4, 8, 16, seeds 0-9).
+"""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+ROOT = Path(__file__).resolve().parents[1]
+OUT = ROOT / "reports" / "variants"
+
+# The polygon-era defaults (LogicParams) are "best"; every other variant overrides them.
+RELEASE = {"release_miss_low": 1.0, "release_miss_high": 1.5, "release_isolated_only": True}
+BAND = {"vertical_band_ft": 1000.0}
+MISS = {"passive_by_miss": True}
+BLEND = {"normal_blend": 0.05}
+VARIANTS: dict[str, dict[str, Any]] = {
+    "best": {},
+    "release": RELEASE,
+    "band": BAND,
+    "miss": MISS,
+    "blend": BLEND,
+    "all": {**RELEASE, **BAND, **MISS, **BLEND},
+    "release_all": {"release_miss_low": 1.0, "release_miss_high": 1.5},
+    "bandenv": {"vertical_band_ft": 1000.0},
+    "crowdband": {"vertical_band_ft": 1000.0, "vertical_band_per_threat_m": 304.8},
+    "enc1": {**RELEASE, **MISS, **BLEND, "vertical_split_passive": True},
+    "enc2": {**RELEASE, **MISS, **BLEND, "vertical_split_passive": True, **BAND},
+    "enc3": {
+        **RELEASE,
+        **MISS,
+        **BLEND,
+        "vertical_split_passive": True,
+        **BAND,
+        "vertical_band_per_threat_m": 304.8,
+    },
+    "band1400": {"vertical_band_ft": 1400.0},
+    "band1900": {"vertical_band_ft": 1900.0},
+    "band3000": {"vertical_band_ft": 3000.0},
+}
+
+SETS: dict[str, dict[str, Any]] = {
+    "param": {
+        "base": "safety-encounters.toml",
+        "resolvers": ["sff", "none"],
+    },
+    "lincoln": {"base": "safety-lincoln.toml", "resolvers": ["sff", "none"]},
+    "mixed": {"base": "safety-mixed.toml", "resolvers": ["sff", "none"]},
+    "poly16": {"base": "convergence-16.toml", "seeds": 10, "resolvers": ["sff"]},
+    "poly32": {"base": "convergence-32.toml", "seeds": 10, "resolvers": ["sff"]},
+    "poly100": {"base": "convergence-100.toml", "seeds": 10, "resolvers": ["sff"]},
+    "fig11": {
+        "base": "convergence-8.toml",
+        "seeds": 10,
+        "resolvers": ["sff"],
+        "vary": {
+            '"generator.n"': "[2, 4, 8, 16]",
+            '"logic.range_nm"': "[" + ", ".join(str(r) for r in range(22, 61, 2)) + "]",
+        },
+    },
+}
+
+
+ENCOUNTER_SETS = ("param", "lincoln", "mixed")
+
+
+def _toml_value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return f'"{v}"'
+    return repr(float(v)) if isinstance(v, float) else str(v)
+
+
+def _sweep_text(set_name: str, variants: list[str]) -> str:
+    spec = SETS[set_name]
+    base = ROOT / "scenarios" / spec["base"]
+    lines: list[str] = []
+    if set_name in ENCOUNTER_SETS:
+        # A shipped sweep file: its base scenario and grid, our configs and resolvers.
+        import tomllib
+
+        shipped = tomllib.loads(base.read_text())["sweep"]
+        base_path = (base.parent / shipped["base"]).resolve()
+        seeds = shipped["seeds"]
+        vary = shipped.get("vary", {})
+        if isinstance(seeds, dict):
+            seeds = "{ " + ", ".join(f"{k} = {v}" for k, v in seeds.items()) + " }"
+        vary_lines = []
+        for key, values in vary.items():
+            items = []
+            for v in values:
+                if isinstance(v, dict):
+                    pairs = ", ".join(f"{k} = {_toml_value(x)}" for k, x in v.items())
+                    items.append("{ " + pairs + " }")
+                else:
+                    items.append(_toml_value(v))
+            vary_lines.append(f'"{key}" = [{", ".join(items)}]')
+    else:
+        base_path = base.resolve()
+        seeds = spec["seeds"]
+        vary_lines = [f"{k} = {v}" for k, v in spec.get("vary", {}).items()]
+    lines += [
+        "[sweep]",
+        f'name = "variants-{set_name}"',
+        f'base = "{base_path}"',
+        f"seeds = {seeds}",
+        'models = ["pointmass"]',
+        "resolvers = [" + ", ".join(f'"{r}"' for r in spec["resolvers"]) + "]",
+        "plot = false",
+    ]
+    if vary_lines:
+        lines += ["", "[sweep.vary]", *vary_lines]
+    for name in variants:
+        lines += ["", f"[sweep.configs.{name}]"]
+        overrides = VARIANTS[name] or {"resolver": "sff"}
+        for k, v in overrides.items():
+            if k == "resolver":
+                continue
+            lines.append(f"{k} = {_toml_value(v)}")
+    return "\n".join(lines) + "\n"
+
+
+def run_set(set_name: str, variants: list[str], workers: int, tag: str) -> Path:
+    out = OUT / (set_name + tag)
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "sweep.toml"
+    path.write_text(_sweep_text(set_name, variants))
+    cmd = ["acas-fdm", "sweep", str(path), "--out", str(out), "--quiet"]
+    cmd += ["--workers", str(workers)]
+    subprocess.run(cmd, check=True, cwd=ROOT)
+    return out
+
+
+def _encounter_row(runs: pd.DataFrame, risk: pd.DataFrame, config: str) -> dict[str, Any]:
+    r = runs[runs["config"] == config]
+    keys = [c for c in ("hmd_nm", "vmd_ft", "intruders", "seed") if c in r.columns]
+    eq = r[r["resolver"] == "sff"].set_index(keys)
+    ref = r[r["resolver"] == "none"].set_index(keys)
+    ref = ref.reindex(eq.index)
+    los_eq, los_ref = eq["los"] > 0, ref["los"] > 0
+    nmac_eq = eq["nmac"] > 0
+    rr = los_eq.sum() / max(los_ref.sum(), 1)
+    rk = risk[(risk["config"] == config) & (risk["resolver"] == "sff")]
+    nc = rk["non_conflicts"].sum()
+    nuis = (rk["nuisance_pct"].fillna(0.0) * rk["non_conflicts"]).sum() / nc if nc else np.nan
+    return {
+        "encounters": len(eq),
+        "los_none": int(los_ref.sum()),
+        "los": int(los_eq.sum()),
+        "los_rr": round(float(rr), 4),
+        "induced_los": int((los_eq & ~los_ref).sum()),
+        "nmac": int(nmac_eq.sum()),
+        "nuisance_pct": round(float(nuis), 1),
+        "dev_max_pct": round(float(eq["max_deviation_pct"].max()), 2),
+        "dev_over_5pct": int((eq["max_deviation_pct"] > 5.0).sum()),
+        "alt_dev_max_ft": round(float(eq["max_alt_dev_ft"].max())),
+        "alt_excess_max_ft": round(float(eq["max_alt_excess_ft"].max()))
+        if "max_alt_excess_ft" in eq
+        else np.nan,
+        "alt_excess_over_1000ft": int((eq["max_alt_excess_ft"] > 1000.0).sum())
+        if "max_alt_excess_ft" in eq
+        else -1,
+        "not_reached": int(eq["not_reached"].sum()),
+    }
+
+
+def _polygon_row(runs: pd.DataFrame, config: str, group: str | None) -> list[dict[str, Any]]:
+    r = runs[runs["config"] == config]
+    rows = []
+    groups = [(None, r)] if group is None else list(r.groupby(group))
+    for g, sub in groups:
+        rows.append(
+            {
+                "group": "" if g is None else f"{group}={g}",
+                "runs": len(sub),
+                "runs_with_los": int((sub["los"] > 0).sum()),
+                "los_pairs": int(sub["los"].sum()),
+                "nmac": int(sub["nmac"].sum()),
+                "mean_dev_pct": round(float(sub["mean_deviation_pct"].mean()), 2),
+                "alt_dev_max_ft": round(float(sub["max_alt_dev_ft"].max())),
+                "not_reached": int(sub["not_reached"].sum()),
+                "min_sep_nm": round(float(sub["min_sep_nm"].min()), 2),
+            }
+        )
+    return rows
+
+
+def summarise(set_name: str, variants: list[str], tag: str) -> pd.DataFrame:
+    out = OUT / (set_name + tag)
+    runs = pd.read_csv(out / "runs.csv")
+    failed = runs[runs["status"] != "ok"]
+    rows = []
+    for v in variants:
+        if set_name in ENCOUNTER_SETS:
+            risk = pd.read_csv(out / "risk.csv")
+            row = {"set": set_name, "variant": v, **_encounter_row(runs, risk, v)}
+            rows.append(row)
+        else:
+            group = "n" if set_name == "fig11" else None
+            for row in _polygon_row(runs, v, group):
+                rows.append({"set": set_name, "variant": v, **row})
+    df = pd.DataFrame(rows)
+    if len(failed):
+        print(f"{set_name}: {len(failed)} failed runs", file=sys.stderr)
+    return df
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    p.add_argument("--sets", default="param,lincoln,poly16,poly32,poly100,fig11")
+    p.add_argument("--variants", default=",".join(VARIANTS))
+    p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--list", action="store_true")
+    p.add_argument("--tag", default="", help="suffix of the output folders (a new round)")
+    p.add_argument("--no-run", action="store_true", help="only summarise what is there")
+    args = p.parse_args(argv)
+    if args.list:
+        for k, v in VARIANTS.items():
+            print(f"{k}: {v}")
+        return 0
+    variants = args.variants.split(",")
+    for v in variants:
+        if v not in VARIANTS:
+            print(f"--variants: unknown variant {v!r}; known: {', '.join(VARIANTS)}")
+            return 2
+    pd.set_option("display.width", 250)
+    pd.set_option("display.max_columns", 30)
+    for s in args.sets.split(","):
+        if s not in SETS:
+            print(f"--sets: unknown set {s!r}; known: {', '.join(SETS)}")
+            return 2
+        if not args.no_run:
+            run_set(s, variants, args.workers, args.tag)
+        print(summarise(s, variants, args.tag).to_string(index=False), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
