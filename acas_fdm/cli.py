@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -38,7 +39,7 @@ def _fly(args: argparse.Namespace) -> int:
     from acas_fdm.io import load_scenario
     from acas_fdm.logic.params import Resolver
     from acas_fdm.scenario import Model
-    from acas_fdm.simulation import run
+    from acas_fdm.simulation import Interrupted, run
 
     scenario = load_scenario(args.scenario)
     if args.workers < 1:
@@ -55,9 +56,11 @@ def _fly(args: argparse.Namespace) -> int:
     out = args.out if args.out is not None else Path("reports") / scenario.name
     try:
         result = run(scenario, out_dir=out, model=model, workers=args.workers)
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, Interrupted) as exc:
+        # As a shell reports a command killed by a signal: 128 + its number (130, 143).
+        signum = exc.signum if isinstance(exc, Interrupted) else signal.SIGINT
         print(f"interrupted: reports in {out} are marked incomplete", file=sys.stderr)
-        return 130
+        return 128 + int(signum)
     if args.plot:
         from acas_fdm.io.plots import plot_run
 

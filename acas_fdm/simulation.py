@@ -37,7 +37,12 @@ F64 = NDArray[np.float64]
 
 
 class Interrupted(Exception):
-    """The run was stopped (SIGINT / SIGTERM); reports are left marked incomplete."""
+    """The run was stopped by a signal (SIGTERM); reports are left marked incomplete.
+    ``signum``: the signal (the command line exits with 128 + it, as a shell would)."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(f"signal {signum}")
+        self.signum = signum
 
 
 @dataclass(slots=True, kw_only=True)
@@ -130,11 +135,11 @@ def make_dynamics(model: Model, frame: LocalFrame, workers: int = 1) -> Dynamics
 
 
 @contextmanager
-def _stop_on_signals() -> Iterator[None]:
+def stop_on_signals() -> Iterator[None]:
     """Turn SIGTERM into an exception so the reports get finalised (SIGINT already is)."""
 
     def handler(signum: int, frame: FrameType | None) -> None:
-        raise Interrupted(f"signal {signum}")
+        raise Interrupted(signum)
 
     try:
         old = signal.signal(signal.SIGTERM, handler)
@@ -286,7 +291,7 @@ def run_batch(
                     w.close()
 
     try:
-        with _stop_on_signals():
+        with stop_on_signals():
             state = dyn.reset(initial, envelopes)
             extra_cols = [c for c in EXTRA_COLUMNS if _extra_source(c) in state.extra]
             for b, out_dir in enumerate(outs):
@@ -759,4 +764,12 @@ def _write_tables(
     writer.table("run.csv", ["key", "value"], run_rows)
 
 
-__all__ = ["EVENT_COLUMNS", "Interrupted", "RunResult", "batch_key", "run", "run_batch"]
+__all__ = [
+    "EVENT_COLUMNS",
+    "Interrupted",
+    "RunResult",
+    "batch_key",
+    "run",
+    "run_batch",
+    "stop_on_signals",
+]

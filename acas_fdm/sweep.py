@@ -30,7 +30,7 @@ import math
 import os
 import sys
 import time
-from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Generator, Iterable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any, TextIO
@@ -92,12 +92,15 @@ _IN_POOL_WORKER = False  # set in local worker processes by _worker_init
 
 def _worker_init() -> None:
     """Local worker processes die with the sweep (Linux: parent-death signal) and on SIGTERM."""
+    import signal
+
     global _IN_POOL_WORKER
     _IN_POOL_WORKER = True
+    # Not the sweep's own handler (forked with it): SIGTERM stops an idle worker quietly.
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     if sys.platform.startswith("linux"):
         try:
             import ctypes
-            import signal
 
             libc = ctypes.CDLL("libc.so.6", use_errno=True)
             libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
@@ -431,7 +434,7 @@ class Progress:
 # --- executors ------------------------------------------------------------------------------
 
 
-def _run_local(batches: list[list[RunTask]], workers: int) -> Iterator[Row]:
+def _run_local(batches: list[list[RunTask]], workers: int) -> Generator[Row, None, None]:
     """Rows in completion order, from worker processes (inline for a single worker)."""
     if workers <= 1 or len(batches) <= 1:
         for batch in batches:
@@ -458,11 +461,17 @@ def _run_local(batches: list[list[RunTask]], workers: int) -> Iterator[Row]:
                 nxt = next(it, None)
                 if nxt is not None:
                     pending.add(pool.submit(execute_batch, nxt))
+    except BaseException:
+        # Interrupted (Ctrl-C, SIGTERM) or closed early: the runs in flight are redone on
+        # resume, so their workers stop now rather than finish them.
+        for proc in list((getattr(pool, "_processes", None) or {}).values()):
+            proc.terminate()
+        raise
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
 
 
-def _run_dask(batches: list[list[RunTask]], scheduler: str) -> Iterator[Row]:
+def _run_dask(batches: list[list[RunTask]], scheduler: str) -> Generator[Row, None, None]:
     """Rows in completion order, from a Dask distributed cluster at ``scheduler``."""
     import uuid
 
@@ -616,8 +625,8 @@ def run_sweep(
     size = batch if batch is not None else batch_size(len(todo), n_workers)
     work = batches(todo, size, None if batch is not None else MAX_BATCH_AIRCRAFT)
     appender = _Appender(runs_path, columns)
+    rows = _run_dask(work, scheduler) if scheduler else _run_local(work, n_workers)
     try:
-        rows = _run_dask(work, scheduler) if scheduler else _run_local(work, n_workers)
         for row in rows:
             appender.append(row)
             finished[row["run_key"]] = row
@@ -625,6 +634,7 @@ def run_sweep(
             if on_row is not None:
                 on_row(row)
     finally:
+        rows.close()  # at once, also when interrupted: the local workers stop
         appender.close()
         bar.close()
 
@@ -724,29 +734,34 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """``acas-fdm sweep``: 0 when every run of the grid is recorded (failed runs included),
-    130 when interrupted (run the same command again to resume)."""
+    128 + the signal when interrupted (130 Ctrl-C, 143 SIGTERM; run the same command again
+    to resume)."""
     if args.workers is not None and args.workers < 1:
         raise InputError(None, "--workers", f"expected an integer >= 1, got {args.workers}")
     spec = load_sweep(args.file)
     out = args.out if args.out is not None else spec.out_dir
+    from acas_fdm.simulation import Interrupted, stop_on_signals
+
     t0_s = time.perf_counter()
     try:
-        runs = run_sweep(
-            spec,
-            out_dir=out,
-            workers=args.workers,
-            scheduler=args.scheduler,
-            progress=not args.quiet,
-            plot=args.plot,
-            retry_failed=args.retry_failed,
-            batch=args.batch,
-        )
-    except KeyboardInterrupt:
+        with stop_on_signals():
+            runs = run_sweep(
+                spec,
+                out_dir=out,
+                workers=args.workers,
+                scheduler=args.scheduler,
+                progress=not args.quiet,
+                plot=args.plot,
+                retry_failed=args.retry_failed,
+                batch=args.batch,
+            )
+    except (KeyboardInterrupt, Interrupted) as exc:
         print(
             f"interrupted; finished runs are in {out / RUNS_FILE}; run again to resume",
             file=sys.stderr,
         )
-        return 130
+        # As a shell reports a command killed by a signal: 128 + its number (130, 143).
+        return 128 + (exc.signum if isinstance(exc, Interrupted) else 2)
     failed = int((runs["status"] != STATUS_OK).sum())
     print(
         f"{spec.name}: {len(runs)} runs ({runs.attrs.get('new_runs', 0)} new, {failed} failed) "

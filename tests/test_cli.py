@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import csv
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -78,3 +81,66 @@ def test_real_process_bad_input_has_no_traceback(tmp_path: Path) -> None:
     )
     assert p.returncode == 2
     assert "Traceback" not in p.stderr and p.stderr.count("\n") == 1
+
+
+def _started(path: Path, lines: int, proc: subprocess.Popen[str], timeout_s: float) -> None:
+    """Wait until ``path`` has ``lines`` lines (the run is under way)."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline and proc.poll() is None:
+        if path.exists() and path.read_text().count("\n") >= lines:
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"{path} did not reach {lines} lines (exit {proc.poll()})")
+
+
+@pytest.mark.parametrize(
+    "extra",
+    [
+        ["--model", "pointmass"],
+        pytest.param(["--model", "jsbsim", "--workers", "2"], marks=pytest.mark.jsbsim),
+    ],
+)
+def test_sigterm_stops_fly_like_ctrl_c(tmp_path: Path, extra: list[str]) -> None:
+    """SIGTERM (a batch scheduler, ``timeout``): one line on stderr, exit 128 + 15, the
+    reports valid and marked incomplete; no traceback, no worker left behind."""
+    long = tmp_path / "long.toml"
+    long.write_text(HEADON.replace("duration_s = 720.0", "duration_s = 100000.0"))
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "acas_fdm.cli", "fly", str(long), "--out", str(out), *extra]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        _started(out / "trajectory.csv", 20, proc, 120.0)
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+    assert proc.returncode == 128 + signal.SIGTERM, err
+    assert "Traceback" not in err and err.count("\n") == 1 and "incomplete" in err, err
+    run_info = dict(csv.reader((out / "run.csv").open()))
+    assert run_info["status"] == "incomplete"
+    with (out / "summary.csv").open() as f:
+        assert {r["status"] for r in csv.DictReader(f)} == {"incomplete"}
+    with (out / "trajectory.csv").open() as f:
+        rows = list(csv.reader(f))
+    assert all(len(r) == len(rows[0]) for r in rows)
+
+
+@pytest.mark.parametrize("workers", ["1", "2"])
+def test_sigterm_stops_sweep_like_ctrl_c(tmp_path: Path, workers: str) -> None:
+    sweep_file = tmp_path / "sweep.toml"
+    sweep_file.write_text(
+        f'[sweep]\nname = "s"\nbase = "{(SCENARIOS / "convergence-8.toml").as_posix()}"\n'
+        'seeds = 40\nmodels = "pointmass"\n[sweep.vary]\n"generator.n" = [2, 4]\n'
+    )
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "acas_fdm.cli", "sweep", str(sweep_file), "--out", str(out),
+           "--workers", workers, "--batch", "1", "--quiet"]  # fmt: skip
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        _started(out / "runs.csv", 3, proc, 120.0)
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+    assert proc.returncode == 128 + signal.SIGTERM, err
+    assert "Traceback" not in err and err.count("\n") == 1 and "resume" in err, err
