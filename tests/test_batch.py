@@ -223,7 +223,7 @@ LOGIC_OPTIONS = [
         normal_blend=0.05,
         vertical_split_passive=True,
         vertical_band_m=300.0,
-        vertical_band_per_threat_m=300.0,
+        vertical_band_max_threats=1,
     ),
     LogicParams(sign_by=SignBy.MISS, release_miss_low=0.5, release_miss_high=2.0),
 ]

@@ -1,9 +1,10 @@
-"""Encounters the safety instrument found that the shipped logic loses (docs/safety.md), kept
-as plain scenario files in tests/data/encounters/ (written by the sweeps' failures/): every
-one is a passive intruder. Each test flies the sff logic and asserts what a fix must reach
-(no LoS, no NMAC); they are strict expected failures until the logic issue resolves them,
-so a change that fixes one shows here at once. The unequipped baselines are asserted as
-they are: the conflicts lose separation without avoidance, the induced ones do not."""
+"""Encounters the safety instrument found that the logic lost before issue 9 (docs/safety.md),
+kept as plain scenario files in tests/data/encounters/ (written by the sweeps' failures/):
+every one is a passive intruder. Each test flies the sff logic as shipped and asserts no
+LoS and no NMAC; the same files with the issue 9 options switched off still lose
+separation (asserted too, so the regression can fail). The unequipped baselines are
+asserted as they are: the conflicts lose separation without avoidance, the induced ones
+do not."""
 
 from __future__ import annotations
 
@@ -38,7 +39,23 @@ def test_baseline_is_what_the_set_says(path: Path) -> None:
         assert los_none > 0
 
 
-@pytest.mark.xfail(strict=True, reason="issue 9: passive intruders (docs/safety.md)")
 @pytest.mark.parametrize("path", CASES, ids=lambda p: p.stem)
 def test_sff_keeps_separation(path: Path) -> None:
     assert _fly(path, Resolver.SFF) == (0, 0)
+
+
+# The options of issue 9 that these encounters need, switched off: the logic as it was.
+BEFORE_ISSUE_9 = {
+    "release_miss_high": 0.0,
+    "passive_by_miss": False,
+    "vertical_split_passive": False,
+    "normal_blend": 0.0,
+    "vertical_band_m": 0.0,
+}
+
+
+@pytest.mark.parametrize("path", CASES, ids=lambda p: p.stem)
+def test_before_issue_9_the_logic_lost_them(path: Path) -> None:
+    s = load_scenario(path)
+    before = replace(s, logic=replace(s.logic, resolver=Resolver.SFF, **BEFORE_ISSUE_9))
+    assert run(before, model=Model.POINTMASS).los > 0

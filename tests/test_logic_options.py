@@ -150,11 +150,13 @@ def test_vertical_band_keeps_within_the_planned_altitudes(
     hi = max(z0, z_plan) + band_ft * FT
     lo = min(z0, z_plan) - band_ft * FT
     gain = params.att_alt_gain_per_s
-    # The plan is at its target: it does not move, nor do the edges.
-    assert vz_next <= gain * (hi - z) + 1e-9
-    assert vz_next >= gain * (lo - z) - 1e-9
+    # The plan is at its target: it does not move, nor do the edges. Beyond an edge the
+    # excursion stops growing (the way back is the attraction's).
+    assert vz_next <= gain * max(hi - z, 0.0) + 1e-9
+    assert vz_next >= gain * min(lo - z, 0.0) - 1e-9
     inside = lo <= z <= hi
-    if inside and gain * (lo - z) <= vz + az * params.att_vs_time_constant_s <= gain * (hi - z):
+    free = vz + az * params.att_vs_time_constant_s
+    if inside and gain * (lo - z) <= free <= gain * (hi - z):
         assert out[0, 2] == az  # inside and not heading out too fast: untouched
 
 

@@ -3,11 +3,12 @@ gradient, invariances, potential shape and the analytic gradient."""
 
 from __future__ import annotations
 
+import os
 from dataclasses import replace
 
 import numpy as np
 import pytest
-from hypothesis import assume, given, settings
+from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
 from acas_fdm.logic.field import PairParameters, pair_parameters, potential, potential_terms
@@ -164,8 +165,24 @@ def test_translation_invariance(traffic: Traffic, dx: float, dy: float, dz: floa
     np.testing.assert_allclose(b, a, atol=1e-6)
 
 
-@settings(max_examples=100, deadline=None)
+# Issue 9: the rotation invariance is to hold on 20,000 examples; the suite runs 1000, and
+# ROTATION_EXAMPLES=20000 python3 -m pytest tests/test_logic_properties.py -k rotation runs
+# the 20,000.
+ROTATION_EXAMPLES = int(os.environ.get("ROTATION_EXAMPLES", "1000"))
+# The example that failed with the dominating term's normal alone (tau and s of the pair
+# (2, 1) equal: which one dominates flipped under the rotation's rounding).
+TIED = Traffic(
+    pos_m=np.array([[0.0, 927.0, 7620.0], [965.0, 0.0, 7620.0], [0.0, 0.0, 7620.0]]),
+    vel_mps=np.array([[0.0, 129.0, 0.0], [-147.6743383, 43.68397656, 0.0], [0.0, 129.0, 0.0]]),
+    acc_mps2=np.zeros((3, 3)),
+    cooperative=np.array([False, False, True]),
+    address=np.array([0, 1, 2]),
+)
+
+
+@settings(max_examples=ROTATION_EXAMPLES, deadline=None)
 @given(fleets(), coords(0.0, 2 * np.pi))
+@example(TIED, 1.0)
 def test_rotation_about_vertical_invariance(traffic: Traffic, angle: float) -> None:
     n = len(traffic.pos_m)
     c, s = np.cos(angle), np.sin(angle)

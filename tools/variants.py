@@ -39,8 +39,20 @@ RELEASE = {"release_miss_low": 1.0, "release_miss_high": 1.5, "release_isolated_
 BAND = {"vertical_band_ft": 1000.0}
 MISS = {"passive_by_miss": True}
 BLEND = {"normal_blend": 0.05}
+# The defaults before issue 9 (the polygon's "best"): every option it added switched off.
+V1 = {
+    "release_miss_low": 0.0,
+    "release_miss_high": 0.0,
+    "release_isolated_only": False,
+    "passive_by_miss": False,
+    "normal_blend": 0.0,
+    "vertical_split_passive": False,
+    "vertical_band_ft": 0.0,
+    "vertical_band_max_threats": 0,
+}
 VARIANTS: dict[str, dict[str, Any]] = {
-    "best": {},
+    "best": {},  # the current defaults (LogicParams)
+    "v1": V1,
     "release": RELEASE,
     "band": BAND,
     "miss": MISS,
@@ -48,16 +60,17 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "all": {**RELEASE, **BAND, **MISS, **BLEND},
     "release_all": {"release_miss_low": 1.0, "release_miss_high": 1.5},
     "bandenv": {"vertical_band_ft": 1000.0},
-    "crowdband": {"vertical_band_ft": 1000.0, "vertical_band_per_threat_m": 304.8},
+    # (round 2, removed option: the band widened by 1000 ft for every threat beyond one)
     "enc1": {**RELEASE, **MISS, **BLEND, "vertical_split_passive": True},
     "enc2": {**RELEASE, **MISS, **BLEND, "vertical_split_passive": True, **BAND},
-    "enc3": {
+    # The band for an aircraft with one threat only: in a crowd it has none.
+    "enc5": {
         **RELEASE,
         **MISS,
         **BLEND,
         "vertical_split_passive": True,
         **BAND,
-        "vertical_band_per_threat_m": 304.8,
+        "vertical_band_max_threats": 1,
     },
     "band1400": {"vertical_band_ft": 1400.0},
     "band1900": {"vertical_band_ft": 1900.0},
@@ -71,6 +84,20 @@ SETS: dict[str, dict[str, Any]] = {
     },
     "lincoln": {"base": "safety-lincoln.toml", "resolvers": ["sff", "none"]},
     "mixed": {"base": "safety-mixed.toml", "resolvers": ["sff", "none"]},
+    # JSBSim: sff only; the unequipped reference is the shipped sweep's none runs (the
+    # same draws; without avoidance the logic plays no part), in reports/<sweep>/runs.csv.
+    "jsbsim": {
+        "base": "safety-jsbsim.toml",
+        "resolvers": ["sff"],
+        "model": "jsbsim",
+        "reference": "reports/safety-jsbsim/runs.csv",
+    },
+    "lincoln-jsbsim": {
+        "base": "safety-lincoln-jsbsim.toml",
+        "resolvers": ["sff"],
+        "model": "jsbsim",
+        "reference": "reports/safety-lincoln-jsbsim/runs.csv",
+    },
     "poly16": {"base": "convergence-16.toml", "seeds": 10, "resolvers": ["sff"]},
     "poly32": {"base": "convergence-32.toml", "seeds": 10, "resolvers": ["sff"]},
     "poly100": {"base": "convergence-100.toml", "seeds": 10, "resolvers": ["sff"]},
@@ -86,7 +113,7 @@ SETS: dict[str, dict[str, Any]] = {
 }
 
 
-ENCOUNTER_SETS = ("param", "lincoln", "mixed")
+ENCOUNTER_SETS = ("param", "lincoln", "mixed", "jsbsim", "lincoln-jsbsim")
 
 
 def _toml_value(v: Any) -> str:
@@ -130,7 +157,7 @@ def _sweep_text(set_name: str, variants: list[str]) -> str:
         f'name = "variants-{set_name}"',
         f'base = "{base_path}"',
         f"seeds = {seeds}",
-        'models = ["pointmass"]',
+        f'models = ["{spec.get("model", "pointmass")}"]',
         "resolvers = [" + ", ".join(f'"{r}"' for r in spec["resolvers"]) + "]",
         "plot = false",
     ]
@@ -157,18 +184,23 @@ def run_set(set_name: str, variants: list[str], workers: int, tag: str) -> Path:
     return out
 
 
-def _encounter_row(runs: pd.DataFrame, risk: pd.DataFrame, config: str) -> dict[str, Any]:
+def _encounter_row(
+    runs: pd.DataFrame, risk: pd.DataFrame | None, config: str, reference: pd.DataFrame | None
+) -> dict[str, Any]:
     r = runs[runs["config"] == config]
     keys = [c for c in ("hmd_nm", "vmd_ft", "intruders", "seed") if c in r.columns]
     eq = r[r["resolver"] == "sff"].set_index(keys)
-    ref = r[r["resolver"] == "none"].set_index(keys)
+    ref_rows = r if reference is None else reference
+    ref = ref_rows[ref_rows["resolver"] == "none"].set_index(keys)
     ref = ref.reindex(eq.index)
     los_eq, los_ref = eq["los"] > 0, ref["los"] > 0
     nmac_eq = eq["nmac"] > 0
     rr = los_eq.sum() / max(los_ref.sum(), 1)
-    rk = risk[(risk["config"] == config) & (risk["resolver"] == "sff")]
-    nc = rk["non_conflicts"].sum()
-    nuis = (rk["nuisance_pct"].fillna(0.0) * rk["non_conflicts"]).sum() / nc if nc else np.nan
+    nuis = np.nan
+    if risk is not None:
+        rk = risk[(risk["config"] == config) & (risk["resolver"] == "sff")]
+        nc = rk["non_conflicts"].sum()
+        nuis = (rk["nuisance_pct"].fillna(0.0) * rk["non_conflicts"]).sum() / nc if nc else np.nan
     return {
         "encounters": len(eq),
         "los_none": int(los_ref.sum()),
@@ -218,8 +250,10 @@ def summarise(set_name: str, variants: list[str], tag: str) -> pd.DataFrame:
     rows = []
     for v in variants:
         if set_name in ENCOUNTER_SETS:
-            risk = pd.read_csv(out / "risk.csv")
-            row = {"set": set_name, "variant": v, **_encounter_row(runs, risk, v)}
+            risk = pd.read_csv(out / "risk.csv") if (out / "risk.csv").exists() else None
+            ref_path = SETS[set_name].get("reference")
+            reference = pd.read_csv(ROOT / ref_path) if ref_path else None
+            row = {"set": set_name, "variant": v, **_encounter_row(runs, risk, v, reference)}
             rows.append(row)
         else:
             group = "n" if set_name == "fig11" else None

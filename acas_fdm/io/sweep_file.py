@@ -342,7 +342,7 @@ def parse_sweep(data: Mapping[str, Any], source: Path, base_dir: Path | None = N
             raise InputError(
                 source, "sweep.seeds", "expected integers >= 0 for start, stop and step"
             )
-        seeds = tuple(int(v) for v in values)
+        seeds = tuple(v for v in values if isinstance(v, int))
     elif isinstance(seeds_raw, list) and seeds_raw:
         for i, s in enumerate(seeds_raw):
             if isinstance(s, bool) or not isinstance(s, int) or s < 0:
