@@ -32,6 +32,28 @@ def _fly_arguments(p: argparse.ArgumentParser) -> None:
     )
 
 
+def _replay_flags(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--acmi", action="store_true", help="also write replay.acmi (Tacview)")
+    p.add_argument("--kml", action="store_true", help="also write tracks.kml (Google Earth)")
+
+
+def _replay_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("run_dir", type=Path, metavar="RUN_DIR", help="a run folder (as fly writes)")
+    _replay_flags(p)
+    p.add_argument("--out", type=Path, help="where to write them (default: RUN_DIR)")
+
+
+def _replay(args: argparse.Namespace) -> int:
+    from acas_fdm.io.replay import write_replays
+
+    both = not (args.acmi or args.kml)  # neither flag: both files
+    for path in write_replays(
+        args.run_dir, acmi=args.acmi or both, kml=args.kml or both, out_dir=args.out
+    ):
+        print(f"written: {path}")
+    return 0
+
+
 def _fly(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
@@ -65,6 +87,10 @@ def _fly(args: argparse.Namespace) -> int:
         from acas_fdm.io.plots import plot_run
 
         plot_run(out, scenario.logic.h0_m, scenario.logic.v0_m, f"{scenario.name} ({model.value})")
+    if args.acmi or args.kml:
+        from acas_fdm.io.replay import write_replays
+
+        write_replays(out, acmi=args.acmi, kml=args.kml)
     if not args.quiet:
         from acas_fdm.io.summary import print_summary
 
@@ -118,6 +144,11 @@ def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
     val = sub.add_parser("validate", help="check scenario files without flying them")
     _validate_arguments(val)
     val.set_defaults(handler=_validate)
+    rep = sub.add_parser(
+        "replay", help="write replay.acmi (Tacview) and tracks.kml (Google Earth) of a run folder"
+    )
+    _replay_arguments(rep)
+    rep.set_defaults(handler=_replay)
     for name, module, text in (
         ("sweep", "acas_fdm.sweep", "run an experiment grid (tables and plots)"),
         ("autopilot-margins", "acas_fdm.margins", "gain and phase margins of the autopilot loops"),

@@ -76,7 +76,8 @@ class ReportWriter:
     def __init__(self, out_dir: Path, extra_columns: Sequence[str]) -> None:
         self.out_dir = out_dir
         out_dir.mkdir(parents=True, exist_ok=True)
-        for name in ("pairs.csv", "summary.csv", "run.csv", "tracks.png", "separation.png"):
+        stale = ("pairs.csv", "summary.csv", "run.csv", "tracks.png", "separation.png")
+        for name in (*stale, "replay.acmi", "tracks.kml"):  # of an earlier run here
             (out_dir / name).unlink(missing_ok=True)
         self.columns = TRAJECTORY_COLUMNS + list(extra_columns)
         self._traj: IO[str] = (out_dir / "trajectory.csv").open("w", newline="")
