@@ -15,8 +15,9 @@ from acas_fdm.logic.resolve import Plan, Traffic, avoidance, commands, release_f
 from acas_fdm.logic.sliding import MODE_HORIZONTAL
 from acas_fdm.units import FT, KT, NM
 
-PARAMS = LogicParams()
-RELEASE = replace(PARAMS, release_miss_low=1.0, release_miss_high=1.5)
+# The options one at a time: the release, alone or not, over the logic without it.
+PARAMS = replace(LogicParams(), release_miss_low=0.0, release_miss_high=0.0)
+RELEASE = replace(PARAMS, release_miss_low=1.0, release_miss_high=1.5, release_isolated_only=False)
 
 
 def pair(hmd_m: float, vmd_m: float = 0.0, coop: bool = True) -> Traffic:
