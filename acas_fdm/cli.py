@@ -17,7 +17,7 @@ def _fly_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--resolver",
-        choices=["sff", "repulsive", "none"],
+        choices=["sff", "repulsive", "mvp", "vo", "none"],
         help="avoidance logic (default: the scenario's)",
     )
     p.add_argument("--out", type=Path, help="report folder (default: reports/<scenario name>)")

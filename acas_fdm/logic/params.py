@@ -74,6 +74,19 @@ class Resolver(Enum):
     SFF = "sff"  # the paper: sliding, symmetrical forces
     REPULSIVE = "repulsive"  # classic potential field: F = -grad U (paper Figure 2 foil)
     NONE = "none"  # no avoidance: the attractive force alone
+    # Baselines (issue 11), same interface: BlueSky's state-based detection with
+    # Hoekstra's Modified Voltage Potential (logic/mvp.py), and velocity obstacles with
+    # ORCA's reciprocal half-sharing on sampled candidates (logic/vo.py).
+    MVP = "mvp"
+    VO = "vo"
+
+
+class MvpMode(Enum):
+    """Which components of the MVP velocity change are flown (the rest: the plan)."""
+
+    HORIZONTAL = "horizontal"  # BlueSky's usual setting
+    VERTICAL = "vertical"
+    BOTH = "both"
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -196,6 +209,27 @@ class LogicParams:
     # Gradient guard: |q| = |r^T D w| floor relative to d * |w| (tau near CPA).
     grad_guard: float = 1e-3
     resolver: Resolver = Resolver.SFF
+    # Baselines (``resolver = "mvp"`` / ``"vo"``): state-based detection (straight-line
+    # prediction of both aircraft) of a loss of h0 / v0 within the look-ahead, resolved to
+    # the protected zone enlarged by the margin factor (BlueSky: 300 s, 1.05).
+    mvp_lookahead_s: float = 300.0
+    mvp_margin: float = 1.05
+    mvp_mode: MvpMode = MvpMode.HORIZONTAL
+    # The share of its MVP displacement each aircraft of a cooperative pair flies: 1, each
+    # the full displacement (BlueSky: the pair together resolves twice over); 0.5, exactly
+    # half each (the two changes add up to the displacement). Passive intruders: 1.
+    mvp_cooperative_share: float = 1.0
+    # The horizontal velocity change is flown as ``dv / T`` with this time constant (the
+    # vertical one with ``att_vs_time_constant_s``); VO flies its velocity the same way.
+    mvp_time_constant_s: float = 5.0
+    vo_lookahead_s: float = 300.0
+    vo_margin: float = 1.05
+    # Candidate velocities: headings evenly around the circle from the planned track, times
+    # speeds from ``vo_speed_min_factor`` to ``vo_speed_max_factor`` of the planned speed.
+    vo_headings: int = 72
+    vo_speeds: int = 3
+    vo_speed_min_factor: float = 0.85
+    vo_speed_max_factor: float = 1.05
 
     def ratio(self) -> float:
         """k = p1 / p0, the same for every parameter (paper 3.4)."""

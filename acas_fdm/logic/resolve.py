@@ -1,5 +1,6 @@
 """The resulting command of every aircraft: attractive force plus the sum of the pair
-forces of the selected resolver (``sff``, ``repulsive`` or ``none``)."""
+forces of the selected resolver (``sff``, ``repulsive`` or ``none``), or the attractive
+force with the avoidance of a baseline (``mvp``, ``vo``: logic/mvp.py, logic/vo.py)."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import NDArray
 
+from acas_fdm.logic import mvp, vo
 from acas_fdm.logic.attractive import attractive_force, desired_vertical_speed
 from acas_fdm.logic.field import (
     PairParameters,
@@ -279,6 +281,8 @@ def commands(
         params,
         plan.leg_start_m,
     )
+    if params.resolver in (Resolver.MVP, Resolver.VO):
+        return baseline(traffic, plan, att, params, u_max_mps2, range_m)
     avo = avoidance(traffic, params, u_max_mps2, range_m)
     if (
         params.att_accel_avoiding_mps2 < params.att_accel_max_mps2
@@ -314,6 +318,78 @@ def commands(
             att = att.copy()
             att[..., 2] = np.where(splitting, demand, att[..., 2])
     return vertical_band(att + avo.force, traffic, plan, params, avo), avo
+
+
+def baseline(
+    traffic: Traffic,
+    plan: Plan,
+    att: F64,
+    params: LogicParams,
+    u_max_mps2: F64,
+    range_m: F64 | None = None,
+) -> tuple[F64, Avoidance]:
+    """The command of a baseline resolver (``mvp``, ``vo``) with its :class:`Avoidance`:
+    the pair parameters and visibility as for the force fields (the monitor's protection
+    volumes), the baseline's change as ``force`` / ``pair_force``, and as the pair's
+    "potential" ``u`` the acceleration it demands for that intruder (the reports' threat
+    column). None of the force fields' extras (hold, split, vertical band) applies."""
+    pp = pair_parameters(traffic.pos_m, traffic.vel_mps, params)
+    visible = _visible(pp.r, params, pp.offdiag, range_m)
+    # The velocity the plan asks for: the attraction's target, before its cap.
+    full = attractive_force(
+        traffic.pos_m,
+        traffic.vel_mps,
+        plan.target_m,
+        plan.has_target,
+        plan.speed_mps,
+        plan.planned_vs_mps,
+        replace(params, att_accel_max_mps2=1e12),
+        plan.leg_start_m,
+    )
+    v_des = traffic.vel_mps + full * mvp.time_constants(params)
+    if params.resolver is Resolver.MVP:
+        res = mvp.resolve(
+            pp.r,
+            pp.w,
+            traffic.vel_mps,
+            v_des,
+            att,
+            traffic.cooperative,
+            traffic.address,
+            visible,
+            params,
+            u_max_mps2,
+        )
+    else:
+        res = vo.resolve(
+            pp.r,
+            pp.w,
+            traffic.vel_mps,
+            v_des,
+            att,
+            traffic.cooperative,
+            visible,
+            params,
+            u_max_mps2,
+        )
+    zeros = np.zeros(pp.r.shape)
+    pot = Potential(
+        u=res.demand,
+        u_raw=res.demand,
+        dominant=np.zeros(res.demand.shape, dtype=np.int64),
+        grad=zeros,
+        normal=zeros,
+        active=res.demand > 0.0,
+    )
+    avo = Avoidance(
+        force=res.force,
+        pair_force=res.pair_force,
+        mode=res.mode,
+        pairs=pp,
+        potential=pot,
+        visible=visible,
+    )
+    return res.accel, avo
 
 
 def vertical_split(

@@ -39,7 +39,8 @@ I64 = NDArray[np.int64]
 
 # Mode of each pair's force, as recorded in reports.
 MODE_NONE, MODE_HORIZONTAL, MODE_TIE, MODE_LEVEL_OFF, MODE_REPULSIVE = 0, 1, 2, 3, 4
-MODE_NAMES = ("none", "horizontal", "tie", "level_off", "repulsive")
+MODE_VERTICAL = 5  # the baselines' vertical resolution (logic/mvp.py)
+MODE_NAMES = ("none", "horizontal", "tie", "level_off", "repulsive", "vertical")
 
 _EPS = 1e-9
 
