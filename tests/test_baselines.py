@@ -1,0 +1,163 @@
+"""Issue 11's baselines, ``mvp`` (logic/mvp.py) and ``vo`` (logic/vo.py): properties of the
+commands (permutation invariance, a cooperative MVP pair's opposite changes, the exact
+head-on that must not stall) and scenario regressions on point masses, each against the
+``none`` baseline losing separation (so the test can fail)."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from acas_fdm.io import load_scenario
+from acas_fdm.logic import mvp
+from acas_fdm.logic.params import LogicParams, MvpMode, Resolver
+from acas_fdm.logic.resolve import Plan, Traffic, commands
+from acas_fdm.scenario import Model
+from acas_fdm.simulation import RunResult, run
+
+SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
+NM, FT = 1852.0, 0.3048
+U_MAX = 0.3 * 9.80665
+
+
+def _picture(seed: int, n: int) -> tuple[Traffic, Plan]:
+    """A random but dense picture: n aircraft within 30 NM, FL300 +- 2000 ft, converging
+    roughly on the origin, with a plan straight through it at their speed."""
+    rng = np.random.default_rng(seed)
+    pos = np.column_stack(
+        [
+            rng.uniform(-30, 30, n) * NM,
+            rng.uniform(-30, 30, n) * NM,
+            (30000 + rng.uniform(-2000, 2000, n)) * FT,
+        ]
+    )
+    hdg = np.arctan2(-pos[:, 0], -pos[:, 1]) + rng.uniform(-0.5, 0.5, n)
+    speed = rng.uniform(200, 250, n)
+    vel = np.column_stack([speed * np.sin(hdg), speed * np.cos(hdg), rng.uniform(-10, 10, n)])
+    traffic = Traffic(
+        pos_m=pos,
+        vel_mps=vel,
+        acc_mps2=np.zeros((n, 3)),
+        cooperative=rng.uniform(size=n) < 0.7,
+        address=rng.permutation(np.arange(0x100000, 0x100000 + 10 * n, 10))[:n],
+    )
+    target = -pos.copy()
+    target[:, 2] = pos[:, 2]
+    plan = Plan(
+        target_m=target,
+        has_target=np.ones(n, dtype=bool),
+        speed_mps=speed,
+        planned_vs_mps=np.full(n, 5.0),
+    )
+    return traffic, plan
+
+
+def _permuted(traffic: Traffic, plan: Plan, p: np.ndarray) -> tuple[Traffic, Plan]:
+    return (
+        Traffic(
+            pos_m=traffic.pos_m[p],
+            vel_mps=traffic.vel_mps[p],
+            acc_mps2=traffic.acc_mps2[p],
+            cooperative=traffic.cooperative[p],
+            address=traffic.address[p],
+        ),
+        Plan(
+            target_m=plan.target_m[p],
+            has_target=plan.has_target[p],
+            speed_mps=plan.speed_mps[p],
+            planned_vs_mps=plan.planned_vs_mps[p],
+        ),
+    )
+
+
+PARAMS = {
+    "mvp": LogicParams(resolver=Resolver.MVP, range_m=100 * NM),
+    "mvp-both": LogicParams(resolver=Resolver.MVP, range_m=100 * NM, mvp_mode=MvpMode.BOTH),
+    "vo": LogicParams(resolver=Resolver.VO, range_m=100 * NM, vo_headings=36),
+}
+
+
+@pytest.mark.parametrize("name", list(PARAMS))
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), n=st.integers(2, 7), data=st.data())
+def test_commands_are_permutation_invariant(name: str, seed: int, n: int, data: st.DataObject):
+    params = PARAMS[name]
+    traffic, plan = _picture(seed, n)
+    p = np.array(data.draw(st.permutations(list(range(n)))))
+    u_max = np.full(n, U_MAX)
+    a, avo = commands(traffic, plan, params, u_max)
+    a_p, avo_p = commands(*_permuted(traffic, plan, p), params, u_max)
+    np.testing.assert_allclose(a_p, a[p], atol=1e-9)
+    np.testing.assert_allclose(avo_p.force, avo.force[p], atol=1e-9)
+    np.testing.assert_array_equal(avo_p.mode, avo.mode[np.ix_(p, p)])
+
+
+@settings(max_examples=50, deadline=None)
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    mode=st.sampled_from(list(MvpMode)),
+    share=st.sampled_from([0.5, 1.0]),
+)
+def test_cooperative_mvp_pair_changes_are_opposite(seed: int, mode: MvpMode, share: float):
+    traffic, _ = _picture(seed, 2)
+    traffic = replace(traffic, cooperative=np.ones(2, dtype=bool))
+    params = LogicParams(mvp_mode=mode, mvp_cooperative_share=share)
+    r = traffic.pos_m[None, :, :] - traffic.pos_m[:, None, :]
+    w = traffic.vel_mps[None, :, :] - traffic.vel_mps[:, None, :]
+    dv, tie = mvp.mvp_velocity_changes(r, w, traffic.cooperative, traffic.address, params)
+    np.testing.assert_array_equal(dv[1, 0], -dv[0, 1])  # exactly, not just nearly
+    assert tie[0, 1] == tie[1, 0]
+    # The commands, with no attraction and the plan the current velocity: opposite too.
+    res = mvp.resolve(
+        r,
+        w,
+        traffic.vel_mps,
+        traffic.vel_mps,
+        np.zeros((2, 3)),
+        traffic.cooperative,
+        traffic.address,
+        ~np.eye(2, dtype=bool),
+        params,
+        np.full(2, U_MAX),
+    )
+    np.testing.assert_array_equal(res.accel[1], -res.accel[0])
+
+
+def test_exact_head_on_tie_turns_both_right() -> None:
+    """Relative velocity on the line of sight: no CPA direction; each turns right."""
+    params = LogicParams()
+    pos = np.array([[0.0, 0.0, 9000.0], [0.0, 40 * NM, 9000.0]])
+    vel = np.array([[0.0, 230.0, 0.0], [0.0, -230.0, 0.0]])  # north and south bound
+    r = pos[None, :, :] - pos[:, None, :]
+    w = vel[None, :, :] - vel[:, None, :]
+    dv, tie = mvp.mvp_velocity_changes(
+        r, w, np.ones(2, dtype=bool), np.array([1, 2], dtype=np.int64), params
+    )
+    assert tie[0, 1] and tie[1, 0]
+    assert dv[0, 1, 0] > 0.0  # northbound: east is right
+    assert dv[1, 0, 0] < 0.0  # southbound: west is right
+    # A vertical tie (same altitude, level): the lower address goes down.
+    assert dv[0, 1, 2] < 0.0 < dv[1, 0, 2]
+
+
+def fly(name: str, resolver: Resolver) -> RunResult:
+    s = load_scenario(SCENARIOS / f"{name}.toml")
+    s = replace(s, logic=replace(s.logic, resolver=resolver))
+    return run(s, model=Model.POINTMASS)
+
+
+@pytest.mark.parametrize("name", ["headon", "crossing", "passive-intruder"])
+def test_baselines_keep_separation_where_none_loses_it(name: str) -> None:
+    assert fly(name, Resolver.NONE).los > 0, f"{name}: the baseline must lose separation"
+    for resolver in (Resolver.MVP, Resolver.VO):
+        r = fly(name, resolver)
+        assert r.los == 0, f"{name}, {resolver.value}: {r.los} pairs lost separation"
+        assert r.nmac == 0
+        # The exact head-on does not stall: every aircraft reaches its destination.
+        assert r.not_reached == 0, f"{name}, {resolver.value}: {r.not_reached} not reached"
+        assert r.min_sep_nm >= 4.0
