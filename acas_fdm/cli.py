@@ -23,7 +23,8 @@ def _fly_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, help="report folder (default: reports/<scenario name>)")
     p.add_argument("--plot", action="store_true", help="also write tracks.png and separation.png")
     p.add_argument("--workers", type=int, default=1, help="JSBSim worker processes (default 1)")
-    p.add_argument("--quiet", action="store_true", help="no summary table")
+    p.add_argument("--quiet", action="store_true", help="no summary table, no progress bar")
+    _replay_flags(p)
     p.add_argument(
         "--dump",
         type=Path,
@@ -76,8 +77,23 @@ def _fly(args: argparse.Namespace) -> int:
 
         dump_scenario(replace(scenario, model=model), args.dump)
     out = args.out if args.out is not None else Path("reports") / scenario.name
+    from acas_fdm.io.progress import FlyProgress
+
+    bar = FlyProgress(
+        scenario.name,
+        scenario.duration_s,
+        sys.stderr,
+        enabled=not args.quiet and sys.stderr.isatty(),
+    )
     try:
-        result = run(scenario, out_dir=out, model=model, workers=args.workers)
+        with bar:
+            result = run(
+                scenario,
+                out_dir=out,
+                model=model,
+                workers=args.workers,
+                progress=bar if bar.enabled else None,
+            )
     except (KeyboardInterrupt, Interrupted) as exc:
         # As a shell reports a command killed by a signal: 128 + its number (130, 143).
         signum = exc.signum if isinstance(exc, Interrupted) else signal.SIGINT

@@ -173,7 +173,7 @@ def run(
     model: Model | None = None,
     workers: int = 1,
     dynamics: Dynamics | None = None,
-    progress: Callable[[float, float], None] | None = None,
+    progress: Callable[[float, float, int], None] | None = None,
 ) -> RunResult:
     """Fly a scenario; write reports to ``out_dir`` (none if None); return the result.
     A batch of one: :func:`run_batch`."""
@@ -194,14 +194,16 @@ def run_batch(
     model: Model | None = None,
     workers: int = 1,
     dynamics: Dynamics | None = None,
-    progress: Callable[[float, float], None] | None = None,
+    progress: Callable[[float, float, int], None] | None = None,
 ) -> list[RunResult]:
     """Fly scenarios of the same :func:`batch_key` together, as one state with a leading
     batch axis (B runs of n aircraft: per-aircraft arrays (B * n, ...) for the guidance
     and the dynamics, (B, n, ...) views for the logic and the monitor, pair arrays
     (B, n, n, ...)); return one result per scenario, in order. Each run's result (and
     reports, in its ``out_dirs`` entry) is the same as when flown alone: the runs share
-    no arithmetic, and a run leaves the batch at its own end (its duration)."""
+    no arithmetic, and a run leaves the batch at its own end (its duration).
+    ``progress(t_s, duration_s, los_pairs)`` is called every cycle: the time, the longest
+    duration and the pairs of the runs still flying that lost separation so far."""
     t_wall = time.perf_counter()
     if not scenarios:
         return []
@@ -385,7 +387,8 @@ def run_batch(
                         )
                         writer.event_rows([_event_row(e, ids) for e in closed[pos]])
                 if progress is not None:
-                    progress(t, duration_s)
+                    los_pairs = sum(monitor.pairs_in_state("los", p) for p in range(n_act))
+                    progress(t, duration_s, los_pairs)
                 if ending.any():
                     finish(np.flatnonzero(ending), "complete")
                     keep = np.flatnonzero(~ending)

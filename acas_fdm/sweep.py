@@ -33,7 +33,7 @@ import time
 from collections.abc import Callable, Generator, Iterable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from pathlib import Path
-from typing import IO, TYPE_CHECKING, Any, TextIO
+from typing import IO, TYPE_CHECKING, Any
 
 from acas_fdm.errors import InputError
 from acas_fdm.io.sweep_file import (
@@ -366,71 +366,6 @@ class _Appender:
         self.file.close()
 
 
-# --- progress -------------------------------------------------------------------------------
-
-
-def _fmt_duration(t_s: float) -> str:
-    if not math.isfinite(t_s):
-        return "--"
-    t = round(t_s)
-    h, rem = divmod(t, 3600)
-    m, s = divmod(rem, 60)
-    return f"{h}h{m:02d}m{s:02d}s" if h else (f"{m}m{s:02d}s" if m else f"{s}s")
-
-
-class Progress:
-    """A plain-text progress bar with an ETA on stderr (one line per 5 % if not a tty)."""
-
-    def __init__(self, label: str, total: int, stream: TextIO | None, width: int = 30) -> None:
-        self.label = label
-        self.total = total
-        self.stream = stream
-        self.width = width
-        self.done = 0
-        self.failed = 0
-        self.t0_s = time.perf_counter()
-        self.last_s = -math.inf
-        self.last_step = -1
-        self.tty = bool(stream is not None and stream.isatty())
-
-    def line(self) -> str:
-        elapsed_s = time.perf_counter() - self.t0_s
-        frac = self.done / self.total if self.total else 1.0
-        rate = self.done / elapsed_s if elapsed_s > 0 else 0.0
-        eta_s = (self.total - self.done) / rate if rate > 0 else math.inf
-        filled = round(frac * self.width)
-        bar = "#" * filled + "-" * (self.width - filled)
-        failed = f", {self.failed} failed" if self.failed else ""
-        return (
-            f"{self.label} [{bar}] {self.done}/{self.total} {frac:4.0%} "
-            f"{rate:.1f} run/s, elapsed {_fmt_duration(elapsed_s)}, ETA {_fmt_duration(eta_s)}"
-            f"{failed}"
-        )
-
-    def update(self, failed: bool = False) -> None:
-        self.done += 1
-        self.failed += failed
-        if self.stream is None:
-            return
-        now_s = time.perf_counter()
-        if self.tty:
-            if now_s - self.last_s >= 0.2 or self.done == self.total:
-                self.stream.write("\r" + self.line())
-                self.stream.flush()
-                self.last_s = now_s
-        else:
-            step = self.done * 20 // max(self.total, 1)
-            if step != self.last_step or self.done == self.total:
-                self.stream.write(self.line() + "\n")
-                self.stream.flush()
-                self.last_step = step
-
-    def close(self) -> None:
-        if self.stream is not None and self.tty:
-            self.stream.write("\n")
-            self.stream.flush()
-
-
 # --- executors ------------------------------------------------------------------------------
 
 
@@ -615,7 +550,9 @@ def run_sweep(
     if batch is not None and batch < 1:
         raise InputError(None, "--batch", f"expected an integer >= 1, got {batch}")
 
-    bar = Progress(
+    from acas_fdm.io.progress import RunsProgress
+
+    bar = RunsProgress(
         f"{spec.name} ({len(tasks) - len(todo)} runs done before)"
         if len(todo) < len(tasks)
         else spec.name,

@@ -91,7 +91,7 @@ def test_same_scenario_and_seed_give_byte_identical_reports(tmp_path: Path) -> N
 def test_interrupted_run_leaves_valid_incomplete_reports(tmp_path: Path) -> None:
     s = load_scenario(SCENARIOS / "headon.toml")
 
-    def stop(t: float, total: float) -> None:
+    def stop(t: float, total: float, los_pairs: int) -> None:
         if t >= 100.0:
             raise KeyboardInterrupt
 
