@@ -4,6 +4,7 @@ run's trajectory.csv; LoS / NMAC marked; ``acas-fdm replay`` rebuilds the same f
 from __future__ import annotations
 
 import csv
+import shutil
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -137,3 +138,17 @@ def test_acmi_reader_partial_transforms(tmp_path: Path) -> None:
     assert acmi.samples["a1"] == [(0.0, 2.5, 45.25, 1000.0, 1.0, 2.0, 90.0),
                                   (1.5, 2.6, 45.25, 1010.0, 1.0, 2.0, 90.0)]  # fmt: skip
     assert acmi.events == [(1.5, "Bookmark|here")]
+
+
+def test_replay_of_a_killed_run_skips_torn_lines(headon_none: Path, tmp_path: Path) -> None:
+    """A run killed mid-write may leave half a line in trajectory.csv and events.csv."""
+    run = tmp_path / "run"
+    shutil.copytree(headon_none, run)
+    with (run / "trajectory.csv").open("a") as f:
+        f.write("721.0,AC1,1.0")
+    with (run / "events.csv").open("a") as f:
+        f.write("700.0,701.0,AC1-AC2,AC1,AC2,los")
+    assert main(["replay", str(run), "--acmi"]) == 0
+    acmi = read_acmi(run / "replay.acmi")
+    assert [len(s) for s in acmi.samples.values()] == [721, 721]
+    assert sum(v.startswith("Bookmark|LoS") for _, v in acmi.events) == 1

@@ -188,7 +188,11 @@ def _markers(path: Path) -> list[Marker]:
     if not path.is_file():
         return []
     with path.open(newline="") as f:
-        rows = [r for r in csv.DictReader(f) if r.get("kind") in MARKED_KINDS]
+        rows = [
+            r
+            for r in csv.DictReader(f)
+            if r.get("kind") in MARKED_KINDS and None not in r.values()  # not a torn line
+        ]
     markers = [
         Marker(
             kind=r["kind"],
