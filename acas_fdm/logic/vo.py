@@ -47,6 +47,7 @@ B = NDArray[np.bool_]
 I64 = NDArray[np.int64]
 
 RIGHT_BIAS = 1e-3  # cost added to left-turn candidates, relative to the planned speed
+CHUNK = 1 << 20  # pair-candidate entries evaluated at once
 
 
 def candidates(vel_h: F64, v_des_h: F64, params: LogicParams) -> tuple[F64, F64]:
@@ -95,6 +96,21 @@ def _intrusion(r: F64, w: F64, lo: F64, hi: F64, radius_m: float) -> F64:
     return np.where(lo < hi, np.maximum(depth, 0.0) + 1e-12, 0.0)
 
 
+def _worst(
+    r_m: F64, w_m: F64, f_m: F64, seen: B, dv: F64, radius: float, height: float, look: float
+) -> F64:
+    """(M, K) the largest intrusion over the intruders of each candidate change ``dv``
+    (M, K, 2) of M aircraft (``r_m``, ``w_m`` (M, N, 3), ``f_m`` the sharing factor and
+    ``seen`` the visibility (M, N)); 0: the candidate is free."""
+    w_c = np.empty((*r_m.shape[:-1], dv.shape[-2], 3))  # (M, N, K, 3)
+    w_c[..., :2] = w_m[:, :, None, :2] - f_m[:, :, None, None] * dv[:, None, :, :]
+    w_c[..., 2] = w_m[:, :, None, 2]
+    r_c = r_m[:, :, None, :]
+    lo, hi = conflict_window(r_c, w_c, radius, height, look)
+    depth = np.where(seen[:, :, None], _intrusion(r_c, w_c, lo, hi, radius), 0.0)
+    return np.asarray(depth.max(axis=-2))
+
+
 def resolve(
     r: F64,
     w: F64,
@@ -127,17 +143,25 @@ def resolve(
         idx = np.nonzero(need)  # the aircraft that must leave their plan
         vel_h = vel_mps[idx][:, :2]  # (M, 2)
         cand, cost = candidates(vel_h, v_des_mps[idx][:, :2], params)  # (M, K, 2), (M, K)
-        r_m, w_m = r[idx], w[idx]  # (M, N, 3)
-        f_m = factor[idx]  # (M, N)
         dv = cand - vel_h[:, None, :]  # (M, K, 2)
-        w_c = np.empty((*r_m.shape[:-1], cand.shape[-2], 3))  # (M, N, K, 3)
-        w_c[..., :2] = w_m[:, :, None, :2] - f_m[:, :, None, None] * dv[:, None, :, :]
-        w_c[..., 2] = w_m[:, :, None, 2]
-        r_c = r_m[:, :, None, :]
-        lo_c, hi_c = conflict_window(r_c, w_c, radius, height, look)
-        seen = visible[idx][:, :, None]
-        depth = np.where(seen, _intrusion(r_c, w_c, lo_c, hi_c, radius), 0.0)  # (M, N, K)
-        worst = depth.max(axis=-2)  # (M, K)
+        r_m, w_m, f_m, seen = r[idx], w[idx], factor[idx], visible[idx]  # (M, N[, 3])
+        # In chunks of aircraft: (M, N, K, 3) arrays of a large batch would not fit.
+        step = max(1, CHUNK // (n * cand.shape[-2]))
+        worst = np.concatenate(
+            [
+                _worst(
+                    r_m[k : k + step],
+                    w_m[k : k + step],
+                    f_m[k : k + step],
+                    seen[k : k + step],
+                    dv[k : k + step],
+                    radius,
+                    height,
+                    look,
+                )
+                for k in range(0, len(dv), step)
+            ]
+        )  # (M, K)
         free = worst == 0.0
         any_free = free.any(axis=-1)
         pick_free = np.argmin(np.where(free, cost, np.inf), axis=-1)
