@@ -133,11 +133,12 @@ def engaged(
     radius_m: float,
     height_m: float,
     lookahead_s: float,
+    reciprocal: bool = True,
 ) -> B:
     """(..., N, N) pairs that would be in conflict if own aircraft went back to its plan by
     the change ``back`` (..., N, 3): a cooperative intruder assumed to make the mirror
     change (relative velocity ``w - 2 back``), a passive one to fly on (``w - back``)."""
-    factor = np.where(cooperative[..., None, :], 2.0, 1.0)[..., None]
+    factor = np.where(cooperative[..., None, :], 2.0 if reciprocal else 1.0, 1.0)[..., None]
     w_plan = w - factor * back[..., :, None, :]
     lo, hi = conflict_window(r, w_plan, radius_m, height_m, lookahead_s)
     return (lo < hi) & visible
@@ -246,7 +247,8 @@ def resolve(
     # The resume rule: hold the velocity while going back to the plan would conflict with
     # an intruder not yet passed (or within the zone).
     back = plan_change(vel_mps, v_des_mps, comp)
-    pending = engaged(r, w, back, cooperative, visible, h0, v0, look) & own_coop
+    pending = engaged(r, w, back, cooperative, visible, h0, v0, look, params.mvp_resume_reciprocal)
+    pending &= own_coop
     closing = r[..., 0] * w[..., 0] + r[..., 1] * w[..., 1] < 0.0
     in_zone = (r[..., 0] ** 2 + r[..., 1] ** 2 < h0 * h0) & (np.abs(r[..., 2]) < v0)
     holding = (pending & (closing | in_zone)).any(axis=-1) & ~resolving

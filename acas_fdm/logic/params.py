@@ -222,6 +222,9 @@ class LogicParams:
     # The horizontal velocity change is flown as ``dv / T`` with this time constant (the
     # vertical one with ``att_vs_time_constant_s``); VO flies its velocity the same way.
     mvp_time_constant_s: float = 5.0
+    # The resume rule's test "going back to the plan is clear" assumes a cooperative
+    # intruder goes back too (the mirror change); False: it flies on as it is.
+    mvp_resume_reciprocal: bool = True
     vo_lookahead_s: float = 300.0
     vo_margin: float = 1.05
     # Candidate velocities: headings evenly around the circle from the planned track, times
