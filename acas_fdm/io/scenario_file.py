@@ -12,7 +12,7 @@ what was expected; an altitude above the type's ceiling (``ceiling_ft`` of its
     cycle_s = 1.0            # default 1
     seed = 1                 # default 0
     model = "jsbsim"         # "jsbsim" (default) | "pointmass"
-    resolver = "sff"         # "sff" (default) | "repulsive" | "none"
+    resolver = "sff"         # "sff" (default) | "repulsive" | "mvp" | "vo" | "none"
     weight = 1.0             # the encounter's weight in a set (default 1)
     notes = "..."            # what a generator drew (written by --dump)
     [reference]              # optional: lat_deg, lon_deg of the frame origin
