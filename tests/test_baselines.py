@@ -161,3 +161,26 @@ def test_baselines_keep_separation_where_none_loses_it(name: str) -> None:
         # The exact head-on does not stall: every aircraft reaches its destination.
         assert r.not_reached == 0, f"{name}, {resolver.value}: {r.not_reached} not reached"
         assert r.min_sep_nm >= 4.0
+
+
+def test_selectable_everywhere(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """``resolver = "mvp"`` and the baselines' [logic] keys in a scenario, ``--resolver vo``
+    on the command line, ``resolvers = [...]`` in a sweep."""
+    from acas_fdm.cli import main
+    from acas_fdm.io.scenario_file import parse_scenario
+    from acas_fdm.io.sweep_file import load_sweep
+    from acas_fdm.tomlfile import read_toml
+
+    doc = read_toml(SCENARIOS / "headon.toml")
+    doc["resolver"] = "mvp"
+    doc["logic"] = {"mvp_mode": "both", "mvp_lookahead_s": 240.0, "vo_headings": 36}
+    s = parse_scenario(doc, source=SCENARIOS / "headon.toml", name_default="headon")
+    assert s.logic.resolver is Resolver.MVP and s.logic.mvp_mode is MvpMode.BOTH
+    assert s.logic.mvp_lookahead_s == 240.0 and s.logic.vo_headings == 36
+    rc = main(["fly", str(SCENARIOS / "headon.toml"), "--model", "pointmass", "--resolver",
+               "vo", "--quiet", "--out", str(tmp_path)])  # fmt: skip
+    assert rc == 0
+    spec = load_sweep(SCENARIOS / "baselines.toml")
+    assert set(spec.resolvers) == {"mvp", "vo"}
+    assert {t.resolver for t in spec.tasks()} == {"mvp", "vo"}
+    assert len(spec.tasks()) == 2 * 2 * 3 * 10  # configs x resolvers x n x seeds
