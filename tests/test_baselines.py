@@ -184,3 +184,30 @@ def test_selectable_everywhere(tmp_path: Path, capsys: pytest.CaptureFixture[str
     assert set(spec.resolvers) == {"mvp", "vo"}
     assert {t.resolver for t in spec.tasks()} == {"mvp", "vo"}
     assert len(spec.tasks()) == 2 * 2 * 3 * 10  # configs x resolvers x n x seeds
+
+
+@pytest.mark.parametrize("name", list(PARAMS))
+def test_a_batch_gives_each_run_its_own_commands(name: str) -> None:
+    """Runs stacked in a batch (the sweep's vectorised state) get what they get alone."""
+    params = PARAMS[name]
+    runs = [_picture(seed, 5) for seed in (3, 4, 5)]
+    u_max = np.full(5, U_MAX)
+    alone = [commands(t, p, params, u_max)[0] for t, p in runs]
+    stack = Traffic(
+        pos_m=np.stack([t.pos_m for t, _ in runs]),
+        vel_mps=np.stack([t.vel_mps for t, _ in runs]),
+        acc_mps2=np.stack([t.acc_mps2 for t, _ in runs]),
+        cooperative=np.stack([t.cooperative for t, _ in runs]),
+        address=np.stack([t.address for t, _ in runs]),
+    )
+    plan = Plan(
+        target_m=np.stack([p.target_m for _, p in runs]),
+        has_target=np.stack([p.has_target for _, p in runs]),
+        speed_mps=np.stack([p.speed_mps for _, p in runs]),
+        planned_vs_mps=np.stack([p.planned_vs_mps for _, p in runs]),
+    )
+    ranges = np.array([100.0, 100.0, 20.0]) * NM
+    batched, _ = commands(stack, plan, params, np.stack([u_max] * 3), ranges)
+    np.testing.assert_allclose(batched[:2], np.stack(alone[:2]), atol=1e-12)
+    short = commands(*runs[2], replace(params, range_m=20.0 * NM), u_max)[0]
+    np.testing.assert_allclose(batched[2], short, atol=1e-12)
