@@ -107,7 +107,10 @@ def test_pair_force_from_own_view_only(traffic: Traffic, params: LogicParams) ->
 def test_sliding_force_is_tangent_with_norm_u(traffic: Traffic) -> None:
     """Sliding forces (the paper's level-off as a tangent projection, and every
     horizontal force) lie in the tangent plane and have the norm of U."""
-    params = replace(PARAMS, level_off=LevelOff.TANGENT, repulsive_blend_rad=0.0)
+    # Without the release (its fade scales the norm; tested in test_logic_options.py).
+    params = replace(
+        PARAMS, level_off=LevelOff.TANGENT, repulsive_blend_rad=0.0, release_miss_high=0.0
+    )
     avo = avoidance(traffic, params, np.full(len(traffic.pos_m), 1e6))
     f = avo.pair_force
     n = avo.potential.normal
@@ -126,7 +129,9 @@ def test_sliding_force_is_tangent_with_norm_u(traffic: Traffic) -> None:
 def test_repulsive_blend_tilts_away_from_the_intruder(traffic: Traffic, blend: float) -> None:
     """With a blend angle b the horizontal force keeps norm U, makes angle b with the
     tangent plane and points away from the intruder (F . grad U <= 0)."""
-    params = replace(PARAMS, repulsive_blend_rad=blend, adaptive_blend_rad=0.0)
+    params = replace(
+        PARAMS, repulsive_blend_rad=blend, adaptive_blend_rad=0.0, release_miss_high=0.0
+    )
     avo = avoidance(traffic, params, np.full(len(traffic.pos_m), 1e6))
     active = avo.potential.active & traffic.cooperative[:, None] & (avo.mode != 3)
     active &= avo.pair_force.any(axis=-1)  # diverging pairs exert none (ignore_diverging)

@@ -35,7 +35,11 @@ ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "reports" / "variants"
 
 # The polygon-era defaults (LogicParams) are "best"; every other variant overrides them.
-RELEASE = {"release_miss_low": 1.0, "release_miss_high": 1.5, "release_isolated_only": True}
+RELEASE = {
+    "release_miss_low": 1.0,
+    "release_miss_high": 1.5,
+    "release_isolated_only": True,
+}  # r1-r5
 BAND = {"vertical_band_ft": 1000.0}
 MISS = {"passive_by_miss": True}
 BLEND = {"normal_blend": 0.05}
@@ -53,6 +57,11 @@ V1 = {
 VARIANTS: dict[str, dict[str, Any]] = {
     "best": {},  # the current defaults (LogicParams)
     "v1": V1,
+    # The release from 1.5 h0 to 2.0 h0 (best before it: 1.0 to 1.5 h0).
+    "rel15": {"release_miss_low": 1.5, "release_miss_high": 2.0},
+    "rel10": {"release_miss_low": 1.0, "release_miss_high": 1.5},
+    "rel14": {"release_miss_low": 1.4, "release_miss_high": 1.9},
+    "rel1416": {"release_miss_low": 1.4, "release_miss_high": 1.6},
     "release": RELEASE,
     "band": BAND,
     "miss": MISS,
@@ -124,7 +133,7 @@ def _toml_value(v: Any) -> str:
     return repr(float(v)) if isinstance(v, float) else str(v)
 
 
-def _sweep_text(set_name: str, variants: list[str]) -> str:
+def _sweep_text(set_name: str, variants: list[str], seeds_cap: int | None = None) -> str:
     spec = SETS[set_name]
     base = ROOT / "scenarios" / spec["base"]
     lines: list[str] = []
@@ -152,6 +161,8 @@ def _sweep_text(set_name: str, variants: list[str]) -> str:
         base_path = base.resolve()
         seeds = spec["seeds"]
         vary_lines = [f"{k} = {v}" for k, v in spec.get("vary", {}).items()]
+    if seeds_cap is not None:
+        seeds = min(int(seeds), seeds_cap) if isinstance(seeds, int) else seeds
     lines += [
         "[sweep]",
         f'name = "variants-{set_name}"',
@@ -173,11 +184,13 @@ def _sweep_text(set_name: str, variants: list[str]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def run_set(set_name: str, variants: list[str], workers: int, tag: str) -> Path:
+def run_set(
+    set_name: str, variants: list[str], workers: int, tag: str, seeds_cap: int | None = None
+) -> Path:
     out = OUT / (set_name + tag)
     out.mkdir(parents=True, exist_ok=True)
     path = out / "sweep.toml"
-    path.write_text(_sweep_text(set_name, variants))
+    path.write_text(_sweep_text(set_name, variants, seeds_cap))
     cmd = ["acas-fdm", "sweep", str(path), "--out", str(out), "--quiet"]
     cmd += ["--workers", str(workers)]
     subprocess.run(cmd, check=True, cwd=ROOT)
@@ -272,6 +285,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--list", action="store_true")
     p.add_argument("--tag", default="", help="suffix of the output folders (a new round)")
+    p.add_argument(
+        "--seeds", type=int, default=None, help="at most this many seeds (a set with a count)"
+    )
     p.add_argument("--no-run", action="store_true", help="only summarise what is there")
     args = p.parse_args(argv)
     if args.list:
@@ -290,7 +306,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"--sets: unknown set {s!r}; known: {', '.join(SETS)}")
             return 2
         if not args.no_run:
-            run_set(s, variants, args.workers, args.tag)
+            run_set(s, variants, args.workers, args.tag, args.seeds)
         print(summarise(s, variants, args.tag).to_string(index=False), flush=True)
     return 0
 

@@ -127,15 +127,15 @@ class LogicParams:
     # of the straight-line prediction, the pair's current distance if it is parting) is at
     # most ``release_miss_low`` h0, to 0 from ``release_miss_high`` h0 (symmetric in the
     # pair). ``release_miss_high <= release_miss_low``: off (the paper).
-    release_miss_low: float = 0.0
-    release_miss_high: float = 0.0
+    release_miss_low: float = 1.4
+    release_miss_high: float = 1.6
     # Release only pairs alone: neither aircraft has any other threat (a potential > 0,
     # closing); in a crowd every pair keeps its force.
-    release_isolated_only: bool = False
+    release_isolated_only: bool = True
     # Passive intruders signed by the predicted miss (as ``SignBy.MISS``) whatever
     # ``sign_by``: the own aircraft takes full responsibility and never manoeuvres so as
     # to reduce the predicted miss distance.
-    passive_by_miss: bool = False
+    passive_by_miss: bool = True
     # Sliding direction strategy.
     sign_by: SignBy = SignBy.LOS_RIGHT
     tie_break: TieBreak = TieBreak.LOS_RIGHT
@@ -175,7 +175,7 @@ class LogicParams:
     vertical_split_fade_m: float = 1600.0 * 0.3048
     # Split from passive intruders too (the own aircraft alone moves away vertically;
     # no sense to share): full responsibility, where a level-off cannot help.
-    vertical_split_passive: bool = False
+    vertical_split_passive: bool = True
     # With the split on, the "climbing or descending" threshold for cooperative pairs
     # (at least ``vs_threshold_mps``): an aircraft splitting is not a climber to be
     # levelled off (measured: with 500 ft/min, level-off forces, which have no horizontal
@@ -185,10 +185,10 @@ class LogicParams:
     # aircraft within this distance of its planned altitude profile (the flight plan's
     # altitude at this time, as the FMS knows it), approached at the altitude gain: a
     # level change to a target (plan +- band), captured and held, then returned. 0: off.
-    vertical_band_m: float = 0.0
-    # ... widened by this for every threat beyond the first (a crowd needs room
-    # vertically; each aircraft counts its own threats: closing, potential > 0).
-    vertical_band_per_threat_m: float = 0.0
+    vertical_band_m: float = 1000.0 * 0.3048
+    # ... for an aircraft with at most this many threats (each counts its own: visible,
+    # closing, potential > 0); 0: whatever their number. A crowd needs room vertically.
+    vertical_band_max_threats: int = 1
     # Attractive force (the paper's "autopilot"), never given by the paper.
     # A point attractor at a polygon's centre turns the roundabout into an orbit (the
     # ring trap); LEG follows the planned line and passes the centre abeam.
@@ -205,7 +205,7 @@ class LogicParams:
     # The force's normal near a crossing of two potentials (where the dominating term
     # changes): a blend of the terms' normals over this relative gap (0: the dominating
     # term alone, the paper, whose normal jumps at the crossing).
-    normal_blend: float = 0.0
+    normal_blend: float = 0.05
     # Gradient guard: |q| = |r^T D w| floor relative to d * |w| (tau near CPA).
     grad_guard: float = 1e-3
     resolver: Resolver = Resolver.SFF

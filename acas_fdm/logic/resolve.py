@@ -236,7 +236,8 @@ def vertical_band(
     returns when the attraction takes it back. Holding level while the plan climbs stays
     inside (it never goes further from the start than the plan), so the band never drives
     an aircraft towards a threat it holds for. The edge is approached at the altitude
-    gain (plus the plan's own rate where the plan is the edge)."""
+    gain (plus the plan's own rate where the plan is the edge); beyond it the excursion
+    stops growing and the attraction brings the aircraft back."""
     if params.vertical_band_m <= 0.0 or plan.planned_alt_m is None or plan.start_alt_m is None:
         return accel_mps2
     z = traffic.pos_m[..., 2]
@@ -246,15 +247,17 @@ def vertical_band(
     vz_plan = desired_vertical_speed(plan.target_m[..., 2] - z_plan, plan.planned_vs_mps, params)
     gain = params.att_alt_gain_per_s
     band: F64 | float = params.vertical_band_m
-    if params.vertical_band_per_threat_m > 0.0:
+    if params.vertical_band_max_threats > 0:
         threat = (avo.potential.u_raw > 0.0) & avo.visible & (avo.pairs.q <= 0.0)
-        extra = np.maximum(threat.sum(axis=-1) - 1, 0)
-        band = params.vertical_band_m + params.vertical_band_per_threat_m * extra
+        crowd = threat.sum(axis=-1) > params.vertical_band_max_threats
+        band = np.where(crowd, np.inf, params.vertical_band_m)
     z0 = plan.start_alt_m
     # The band's edges, and how fast they move (with the plan where it is the outer one).
     hi, lo = np.maximum(z0, z_plan) + band, np.minimum(z0, z_plan) - band
-    vs_hi = np.where(z_plan > z0, vz_plan, 0.0) + gain * (hi - z)
-    vs_lo = np.where(z_plan < z0, vz_plan, 0.0) + gain * (lo - z)
+    # Beyond an edge the band only stops the excursion from growing: the way back is the
+    # attraction's (a band that appears as a crowd thins never forces a dive through it).
+    vs_hi = np.where(z_plan > z0, vz_plan, 0.0) + gain * np.maximum(hi - z, 0.0)
+    vs_lo = np.where(z_plan < z0, vz_plan, 0.0) + gain * np.minimum(lo - z, 0.0)
     t = params.att_vs_time_constant_s
     az = np.clip(accel_mps2[..., 2], (vs_lo - vz) / t, (vs_hi - vz) / t)
     out = accel_mps2.copy()

@@ -43,6 +43,7 @@ MODE_VERTICAL = 5  # the baselines' vertical resolution (logic/mvp.py)
 MODE_NAMES = ("none", "horizontal", "tie", "level_off", "repulsive", "vertical")
 
 _EPS = 1e-9
+TIE_AHEAD = 0.1  # share of the own track in the rules-of-the-air tie-break
 
 
 @dataclass(frozen=True, slots=True)
@@ -130,7 +131,13 @@ def sliding_directions(
     tie |= hv_norm <= 1e-6
 
     # Tie-breaks.
-    rules_of_air = _sign(np.einsum("...ijk,...ik->...ij", l_hat, right))  # right of heading
+    # Right of heading, and a little ahead: where l runs along the own track (an intruder
+    # abeam), "right" alone decides nothing and its sign would be rounding's; the small
+    # share of the track makes the rule decide there too (ahead), and moves its own
+    # indecision to l at atan(0.1) off the lateral, a configuration nothing singles out.
+    track = np.stack([-right[..., 1], right[..., 0], right[..., 2]], axis=-1)
+    rule_dir = right + TIE_AHEAD * track
+    rules_of_air = _sign(np.einsum("...ijk,...ik->...ij", l_hat, rule_dir))
     if params.tie_break is TieBreak.LOS_RIGHT:
         coop_tie = np.ones(pair_shape)
     else:
