@@ -122,7 +122,9 @@ def _serve(conn: Connection, rate_hz: float) -> None:
                 conn.send(("error", str(exc)))
             except Exception:
                 conn.send(("error", "worker failed:\n" + traceback.format_exc()))
-    except (EOFError, KeyboardInterrupt):
+    except (EOFError, KeyboardInterrupt, OSError):
+        # The parent is gone (stopped by a signal: its end of the pipe is closed): nothing
+        # to answer, no traceback.
         return
     finally:
         fleet.close()
