@@ -435,11 +435,7 @@ def vertical_split(
         & (u_level >= params.vertical_split_level * u_max_mps2[..., :, None])
     )
     weight = np.where(applies, u_level, 0.0)
-    # Released earlier than the horizontal force, judged in level flight: a lone pair that
-    # the horizontal resolution already parts by release_miss_low h0 is not split too.
-    lo, hi = params.release_miss_low, params.release_miss_high
-    split_params = replace(params, release_miss_low=lo - (hi - lo) * 2.0, release_miss_high=lo)
-    fade = release(avo.pairs, pp, avo.potential.u_raw, avo.visible, split_params)
+    fade = release(avo.pairs, pp, avo.potential.u_raw, avo.visible, params)  # level flight
     if fade is not None:
         weight = weight * fade
     total = weight.sum(axis=-1)  # over the intruders j
