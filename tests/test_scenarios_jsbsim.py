@@ -48,13 +48,17 @@ def test_sff_keeps_separation_on_jsbsim_and_none_loses_it(name: str, outdir: Pat
     assert sff.not_reached == 0
 
 
-def test_head_on_banks_and_holds_its_level(outdir: Path) -> None:
+def test_head_on_banks_and_stays_within_its_vertical_band(outdir: Path) -> None:
+    """The head-on pair turns (bank) and, since issue 9, also splits vertically once the
+    release has stopped the horizontal resolution at 1.4-1.6 h0 (the pair is then within
+    the split's 8 NM): about 470 ft each way on point masses, never beyond the 1000 ft
+    band (a little overshoot allowed on the 6-DOF)."""
     r = flown("headon", "sff", "jsbsim", str(outdir / "headon-sff"))
     traj = pd.read_csv(outdir / "headon-sff" / "trajectory.csv")
     assert {"bank_deg", "load_factor", "pitch_deg", "cas_kt", "mach", "throttle"} <= set(traj)
     for aid, g in traj.groupby("aircraft"):
         assert g["bank_deg"].abs().max() > 5.0, aid
-        assert (g["alt_ft"] - 33000.0).abs().max() < 300.0, aid
+        assert (g["alt_ft"] - 33000.0).abs().max() < 1100.0, aid
     assert all(a.max_load_factor < 1.5 for a in r.aircraft)
 
 
