@@ -103,12 +103,14 @@ def test_straight_level_flight_has_no_reversal(tmp_path: Path) -> None:
 
 
 def test_an_avoidance_has_a_finite_count_of_reversals(tmp_path: Path) -> None:
-    """The head-on: each turns right, back left to rejoin, right onto its track again;
-    the unequipped pair flies straight."""
+    """The head-on: each turns right, back left to rejoin, right onto its track again,
+    and (since issue 9's release stops the turn at 1.4-1.6 h0, inside the vertical split's
+    8 NM) splits about 470 ft and comes back: one vertical-speed reversal each; the
+    unequipped pair flies straight."""
     s = load_scenario(SCENARIOS / "headon.toml")
     sff = run(s, out_dir=tmp_path, model=Model.POINTMASS)
-    assert [(a.bank_reversals, a.vs_reversals) for a in sff.aircraft] == [(2, 0), (2, 0)]
-    assert sff.max_bank_reversals == 2 and sff.max_vs_reversals == 0
+    assert [(a.bank_reversals, a.vs_reversals) for a in sff.aircraft] == [(2, 1), (2, 1)]
+    assert sff.max_bank_reversals == 2 and sff.max_vs_reversals == 1
     summary = pd.read_csv(tmp_path / "summary.csv")
     assert summary["bank_reversals"].tolist() == [2, 2]
     none = run(replace(s, logic=replace(s.logic, resolver=Resolver.NONE)), model=Model.POINTMASS)

@@ -69,7 +69,8 @@ def test_risk_csv_agrees_with_a_recount_of_runs_csv(tmp_path: Path) -> None:
             assert row.nuisance_pct == pytest.approx(100.0 * (far & moved).sum() / far.sum())
         else:
             assert math.isnan(row.nuisance_pct)
-        assert row.max_alt_dev_ft_max == pytest.approx(eq["max_alt_dev_ft"].max())
+        # risk.csv keeps 6 significant digits.
+        assert row.max_alt_dev_ft_max == pytest.approx(eq["max_alt_dev_ft"].max(), rel=1e-5)
         assert row.not_reached == int((eq["not_reached"] > 0).sum())
     conflicts = risk[risk["hmd_nm"] == "0.0..3.0"]
     assert (conflicts["los_none"] == 12).all()  # HMD < 4 NM, VMD < 900 ft: all conflicts
