@@ -10,6 +10,10 @@ import numpy as np
 from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
+# The example the rotation property test found (tau and s of one pair equal: the
+# dominating term, picked at a threshold, flipped under a rotation's rounding).
+from test_logic_properties import TIED
+
 from acas_fdm.logic.params import LogicParams, SignBy
 from acas_fdm.logic.resolve import Plan, Traffic, avoidance, commands, release_fade, vertical_band
 from acas_fdm.logic.sliding import MODE_HORIZONTAL
@@ -190,18 +194,6 @@ def _rotated(t: Traffic, angle: float) -> Traffic:
     c, s = np.cos(angle), np.sin(angle)
     rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
     return replace(t, pos_m=t.pos_m @ rot.T, vel_mps=t.vel_mps @ rot.T, acc_mps2=t.acc_mps2 @ rot.T)
-
-
-# The example the property test found (a cooperative aircraft 49 m from... two passive
-# intruders less than a kilometre away, where tau and s of one pair are equal): the
-# dominating term, picked at a threshold, flips under a rotation's rounding.
-TIED = Traffic(
-    pos_m=np.array([[0.0, 927.0, 7620.0], [965.0, 0.0, 7620.0], [0.0, 0.0, 7620.0]]),
-    vel_mps=np.array([[0.0, 129.0, 0.0], [-147.6743383, 43.68397656, 0.0], [0.0, 129.0, 0.0]]),
-    acc_mps2=np.zeros((3, 3)),
-    cooperative=np.array([False, False, True]),
-    address=np.array([0, 1, 2]),
-)
 
 
 def test_blended_normal_is_continuous_where_two_terms_cross() -> None:
