@@ -185,9 +185,25 @@ TIED = Traffic(
 )
 
 
+# The second one: formation flight (every velocity equal), a passive intruder exactly abeam of
+# the cooperative aircraft; the rules-of-the-air tie-break had no component along l there and
+# its sign was rounding's (now decided a little ahead: sliding.TIE_AHEAD).
+ABEAM = Traffic(
+    pos_m=np.array(
+        [[0.0, 0.0, 7620.0], [0.0, 1760.0, 7620.0], [1537.0, 1760.0, 7620.0],
+         [1760.0, 405.0, 7620.0], [927.0, 0.0, 7620.0]]
+    ),
+    vel_mps=np.tile([0.0, 129.0, 0.0], (5, 1)),
+    acc_mps2=np.zeros((5, 3)),
+    cooperative=np.array([False, False, True, False, False]),
+    address=np.array([0, 1, 4, 3, 2]),
+)  # fmt: skip
+
+
 @settings(max_examples=ROTATION_EXAMPLES, deadline=None)
 @given(fleets(), coords(0.0, 2 * np.pi))
 @example(TIED, 1.0)
+@example(ABEAM, 3.0)
 def test_rotation_about_vertical_invariance(traffic: Traffic, angle: float) -> None:
     n = len(traffic.pos_m)
     c, s = np.cos(angle), np.sin(angle)
