@@ -45,6 +45,20 @@ class AircraftSpec:
     route: tuple[Waypoint, ...]
 
 
+class ReportFormat(Enum):
+    CSV = "csv"  # trajectory.csv, events.csv
+    PARQUET = "parquet"  # trajectory.parquet, events.parquet (pyarrow)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class OutputOptions:
+    """What the reports hold (``[output]``): the trajectory every ``trajectory_every_s``
+    (None: every cycle; a multiple of the cycle), in CSV or Parquet files."""
+
+    trajectory_every_s: float | None = None
+    format: ReportFormat = ReportFormat.CSV
+
+
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Scenario:
     name: str
@@ -60,6 +74,7 @@ class Scenario:
     aircraft: tuple[AircraftSpec, ...] = ()
     weight: float = 1.0  # of this encounter in a set (importance sampling); 1 otherwise
     notes: str = ""  # what a generator drew (e.g. the CPA of an encounter)
+    output: OutputOptions = field(default_factory=OutputOptions)
 
     @property
     def n(self) -> int:

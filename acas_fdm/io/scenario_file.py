@@ -36,7 +36,15 @@ from acas_fdm.aircraft import available_types, load_type
 from acas_fdm.encounters.parametric import END_MARGIN_S, Dist, EncounterParams, encounter
 from acas_fdm.errors import InputError
 from acas_fdm.logic.params import LogicParams, Resolver
-from acas_fdm.scenario import AircraftSpec, Equipage, Model, Scenario, Waypoint
+from acas_fdm.scenario import (
+    AircraftSpec,
+    Equipage,
+    Model,
+    OutputOptions,
+    ReportFormat,
+    Scenario,
+    Waypoint,
+)
 from acas_fdm.tomlfile import read_toml
 from acas_fdm.units import DEG, FPM, FT, KT, NM
 
@@ -152,7 +160,9 @@ TOP_KEYS = (
     "logic",
     "aircraft",
     "generator",
+    "output",
 )
+OUTPUT_KEYS = ("trajectory_every_s", "format")
 REFERENCE_KEYS = ("lat_deg", "lon_deg")
 AIRCRAFT_KEYS = (
     "id",
@@ -208,11 +218,29 @@ LINCOLN_KEYS = (
     "after_s",
     "max_draws",
 )
+TRAFFIC_KEYS = (
+    "kind",
+    "n",
+    "area_per_aircraft_nm2",
+    "route_nm",
+    "levels",
+    "fl_min",
+    "fl_max",
+    "types",
+    "type_weights",
+    "speed_kt",
+    "passive_fraction",
+    "min_start_separation_nm",
+)
+TRAFFIC_LEVELS = ("random", "semicircular")
+TRAFFIC_N_MAX = 100_000
+TRAFFIC_AREA_NM2 = 625.0  # default area per aircraft: one aircraft per 25 NM x 25 NM
 # Generator kinds and the keys of each (sweeps may vary any of them but ``kind``).
 GENERATOR_KEYS: dict[str, tuple[str, ...]] = {
     "polygon": POLYGON_KEYS,
     "encounter": ENCOUNTER_KEYS,
     "lincoln": LINCOLN_KEYS,
+    "traffic": TRAFFIC_KEYS,
 }
 GENERATOR_KINDS = tuple(GENERATOR_KEYS)
 DIST_KEYS = ("min", "max")
@@ -367,6 +395,7 @@ def parse_scenario(data: Mapping[str, Any], source: Path, name_default: str) -> 
         ref_lon_deg = ref.number("lon_deg", ref_lon_deg, ok=_Range(-180.0, 180.0), unit="deg")
 
     logic = _parse_logic(top.sub("logic") if "logic" in data else _Table(top.source, {}, "logic"))
+    output = _parse_output(top.sub("output"), cycle_s) if "output" in data else OutputOptions()
     logic = replace(logic, resolver=resolver)
 
     has_aircraft, has_generator = "aircraft" in data, "generator" in data
@@ -382,7 +411,7 @@ def parse_scenario(data: Mapping[str, Any], source: Path, name_default: str) -> 
     if has_aircraft:
         aircraft = _parse_aircraft_list(top, types)
     else:
-        generated = _parse_generator(top.sub("generator"), seed, types)
+        generated = _parse_generator(top.sub("generator"), seed, types, duration_s)
         aircraft = generated.aircraft
         if "duration_s" not in data and generated.duration_s is not None:
             duration_s = generated.duration_s
@@ -405,6 +434,24 @@ def parse_scenario(data: Mapping[str, Any], source: Path, name_default: str) -> 
         aircraft=aircraft,
         weight=generated.weight if has_generator else weight,
         notes=generated.notes if has_generator else notes,
+        output=output,
+    )
+
+
+def _parse_output(t: _Table, cycle_s: float) -> OutputOptions:
+    t.check_keys(OUTPUT_KEYS)
+    every_s: float | None = None
+    if "trajectory_every_s" in t.data:
+        every_s = t.number("trajectory_every_s", ok=POSITIVE, unit="s")
+        ratio = every_s / cycle_s
+        if ratio < 1.0 - 1e-9 or abs(ratio - round(ratio)) > 1e-9 * ratio:
+            raise t.error(
+                "trajectory_every_s",
+                f"expected a whole multiple of cycle_s ({cycle_s:g} s), got {every_s:g}",
+            )
+    return OutputOptions(
+        trajectory_every_s=every_s,
+        format=t.enum("format", ReportFormat, ReportFormat.CSV),
     )
 
 
@@ -561,7 +608,7 @@ def _parse_route(t: _Table, start_alt_ft: float, type_name: str) -> tuple[Waypoi
     return tuple(waypoints)
 
 
-def _parse_generator(t: _Table, seed: int, types: list[str]) -> Generated:
+def _parse_generator(t: _Table, seed: int, types: list[str], duration_s: float) -> Generated:
     kind = t.string("kind")
     if kind not in GENERATOR_KINDS:
         allowed = ", ".join(repr(k) for k in GENERATOR_KINDS)
@@ -571,6 +618,8 @@ def _parse_generator(t: _Table, seed: int, types: list[str]) -> Generated:
         return _parse_encounter(t, seed, types)
     if kind == "lincoln":
         return _parse_lincoln(t, seed, types)
+    if kind == "traffic":
+        return _parse_traffic(t, seed, types, duration_s)
     return Generated(aircraft=_parse_polygon(t, seed, types))
 
 
@@ -610,6 +659,105 @@ def _parse_polygon(t: _Table, seed: int, types: list[str]) -> tuple[AircraftSpec
         seed=seed,
         type_name=type_name,
         equipage=equipage,
+    )
+
+
+def _parse_traffic(t: _Table, seed: int, types: list[str], duration_s: float) -> Generated:
+    if "n" not in t.data:
+        raise t.error("n", f"missing; expected an integer in [1, {TRAFFIC_N_MAX}]")
+    n = t.integer("n", 0, lo=1, hi=TRAFFIC_N_MAX)
+    area_nm2 = t.number("area_per_aircraft_nm2", TRAFFIC_AREA_NM2, ok=POSITIVE, unit="NM^2")
+    route_nm = t.number("route_nm", 500.0, ok=_Range(0.0, COORD_MAX_NM, lo_open=True), unit="NM")
+    levels = t.string("levels", "semicircular")
+    if levels not in TRAFFIC_LEVELS:
+        allowed = ", ".join(repr(v) for v in TRAFFIC_LEVELS)
+        raise t.error("levels", f"unknown value {levels!r}; expected one of {allowed}")
+    fl_max_all = int(ALT_MAX_FT / 100)
+    fl_min = t.integer("fl_min", 290, lo=0, hi=fl_max_all)
+    fl_max = t.integer("fl_max", 390, lo=0, hi=fl_max_all)
+    if fl_max < fl_min:
+        raise t.error("fl_max", f"expected at least fl_min ({fl_min}), got {fl_max}")
+    type_names = _type_list(t, "types", types, ("A320",))
+    if "type_weights" in t.data:
+        raw = t.array("type_weights")
+        if len(raw) != len(type_names):
+            raise t.error(
+                "type_weights",
+                f"expected {len(type_names)} weights (one per entry of types), got {len(raw)}",
+            )
+        items = _Table(t.source, {str(j): x for j, x in enumerate(raw)}, "")
+        weights = []
+        for j in range(len(raw)):
+            try:
+                weights.append(items.number(str(j), ok=NON_NEGATIVE))
+            except InputError as exc:
+                raise t.error(f"type_weights[{j}]", exc.message) from None
+        if sum(weights) <= 0.0:
+            raise t.error("type_weights", "expected at least one positive weight")
+    else:
+        weights = [1.0] * len(type_names)
+    speed: tuple[float, float] | None = None
+    if "speed_kt" in t.data:
+        if isinstance(t.data["speed_kt"], list):
+            raise t.error("speed_kt", "expected a number or { min, max } in kt, got an array")
+        d = _dist(t, "speed_kt", Dist.fixed(0.0), ok=SPEED_KT, unit="kt", factor=KT)
+        speed = (d.lo, d.hi)
+    passive_fraction = _fraction(t, "passive_fraction", 0.0)
+    min_sep_nm = t.number("min_start_separation_nm", 5.0, ok=_Range(0.0, 100.0), unit="NM")
+    sides: tuple[bool | None, ...] = (True, False) if levels == "semicircular" else (None,)
+    for name in type_names:
+        top_m = min(fl_max * 100 * FT, load_type(name).envelope.ceiling_m)
+        for east in sides:
+            if not generators.flight_levels_m(fl_min * 100 * FT, top_m, eastbound=east):
+                which = {True: "an eastbound (odd)", False: "a westbound (even)", None: "a"}[east]
+                raise t.error(
+                    "fl_max",
+                    f"expected {which} level (whole thousands of ft) from FL{fl_min:03d} to"
+                    f" FL{fl_max:03d} that the {name} can fly (ceiling"
+                    f" {load_type(name).envelope.ceiling_m / FT:.0f} ft)",
+                )
+    half_side_nm = 0.5 * math.sqrt(n * area_nm2)
+    if half_side_nm > COORD_MAX_NM:
+        raise t.error(
+            None,
+            f"the region reaches {half_side_nm:.0f} NM from the reference; expected at most"
+            f" {COORD_MAX_NM:g} NM (fewer aircraft or a smaller area per aircraft)",
+        )
+    try:
+        aircraft, side_m = generators.traffic(
+            n,
+            area_per_aircraft_m2=area_nm2 * NM * NM,
+            duration_s=duration_s,
+            route_m=route_nm * NM,
+            alt_min_m=fl_min * 100 * FT,
+            alt_max_m=fl_max * 100 * FT,
+            semicircular=levels == "semicircular",
+            types=type_names,
+            type_weights=weights,
+            speed_range_mps=speed,
+            passive_fraction=passive_fraction,
+            min_start_separation_m=min_sep_nm * NM,
+            seed=seed,
+        )
+    except ValueError as exc:
+        raise t.error(None, f"seed {seed}: {exc}") from None
+    reach_m = max(
+        max(abs(c) for c in (*a.pos_m[:2], a.route[0].east_m, a.route[0].north_m)) for a in aircraft
+    )
+    if reach_m > COORD_MAX_NM * NM:
+        raise t.error(
+            None,
+            f"the traffic reaches {reach_m / NM:.0f} NM from the reference; expected at most"
+            f" {COORD_MAX_NM:g} NM (fewer aircraft, a smaller area or shorter routes)",
+        )
+    n_passive = sum(a.equipage is Equipage.PASSIVE for a in aircraft)
+    return Generated(
+        aircraft=aircraft,
+        notes=(
+            f"seed {seed}: {n} aircraft over a {side_m / NM:.0f} NM square"
+            f" (one per {area_nm2:g} NM^2), FL{fl_min:03d}-FL{fl_max:03d} {levels},"
+            f" routes {route_nm:g} NM, {n_passive} passive"
+        ),
     )
 
 
@@ -771,6 +919,11 @@ def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
     for key in _logic_generic_fields():
         v = getattr(scenario.logic, key)
         logic[key] = v.value if isinstance(v, Enum) else v
+    output: dict[str, Any] = {}  # [output] only when not the defaults
+    if scenario.output.format is not ReportFormat.CSV:
+        output["format"] = scenario.output.format.value
+    if scenario.output.trajectory_every_s is not None:
+        output["trajectory_every_s"] = scenario.output.trajectory_every_s
     aircraft = []
     for a in scenario.aircraft:
         aircraft.append(
@@ -792,7 +945,7 @@ def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
                 ],
             }
         )
-    return {
+    doc: dict[str, Any] = {
         "name": scenario.name,
         "description": scenario.description,
         "duration_s": scenario.duration_s,
@@ -804,8 +957,12 @@ def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
         "notes": scenario.notes,
         "reference": {"lat_deg": scenario.ref_lat_deg, "lon_deg": scenario.ref_lon_deg},
         "logic": logic,
+        "output": output,
         "aircraft": aircraft,
     }
+    if not output:
+        del doc["output"]
+    return doc
 
 
 def dump_scenario(scenario: Scenario, path: str | Path) -> Path:
