@@ -10,6 +10,7 @@ from enum import Enum
 from pathlib import Path
 
 from acas_fdm.logic.params import LogicParams
+from acas_fdm.surveillance import SurveillanceConfig
 
 
 class Equipage(Enum):
@@ -43,6 +44,8 @@ class AircraftSpec:
     vs_mps: float  # vertical speed at start
     planned_vs_mps: float  # magnitude of the planned climb/descent rate
     route: tuple[Waypoint, ...]
+    # its own [surveillance] table merged over the scenario's (None: the scenario's)
+    surveillance: SurveillanceConfig | None = None
 
 
 class ReportFormat(Enum):
@@ -74,8 +77,19 @@ class Scenario:
     aircraft: tuple[AircraftSpec, ...] = ()
     weight: float = 1.0  # of this encounter in a set (importance sampling); 1 otherwise
     notes: str = ""  # what a generator drew (e.g. the CPA of an encounter)
+    # [surveillance] (None: perfect, every aircraft sees the truth); per-aircraft
+    # overrides are on the AircraftSpec; surveillance_configs() resolves both
+    surveillance: SurveillanceConfig | None = None
     output: OutputOptions = field(default_factory=OutputOptions)
 
     @property
     def n(self) -> int:
         return len(self.aircraft)
+
+    def surveillance_configs(self) -> tuple[SurveillanceConfig, ...] | None:
+        """One surveillance config per aircraft (its override, else the scenario's, else
+        perfect), or None when no [surveillance] table is given anywhere."""
+        if self.surveillance is None and all(a.surveillance is None for a in self.aircraft):
+            return None
+        base = self.surveillance if self.surveillance is not None else SurveillanceConfig()
+        return tuple(base if a.surveillance is None else a.surveillance for a in self.aircraft)

@@ -20,6 +20,8 @@ what was expected; an altitude above the type's ceiling (``ceiling_ft`` of its
     [[aircraft]]             # id, type, equipage, address, x_nm, y_nm, alt_ft, heading_deg,
                              # speed_kt, vs_fpm, planned_vs_fpm, route = [{x_nm, y_nm, alt_ft}]
     [generator]              # instead of [[aircraft]]: kind = "polygon", n, radius_nm, ...
+    [surveillance]           # optional (SURVEILLANCE_KEYS): nacp, nacv, latency_s, ...; each
+                             # [[aircraft]] may carry its own surveillance table
 """
 
 from __future__ import annotations
@@ -45,6 +47,7 @@ from acas_fdm.scenario import (
     Scenario,
     Waypoint,
 )
+from acas_fdm.surveillance import OwnSource, SurveillanceConfig
 from acas_fdm.tomlfile import read_toml
 from acas_fdm.units import DEG, FPM, FT, KT, NM
 
@@ -158,6 +161,7 @@ TOP_KEYS = (
     "notes",
     "reference",
     "logic",
+    "surveillance",
     "aircraft",
     "generator",
     "output",
@@ -177,6 +181,7 @@ AIRCRAFT_KEYS = (
     "vs_fpm",
     "planned_vs_fpm",
     "route",
+    "surveillance",
 )
 WAYPOINT_KEYS = ("x_nm", "y_nm", "alt_ft")
 POLYGON_KEYS = (
@@ -397,6 +402,11 @@ def parse_scenario(data: Mapping[str, Any], source: Path, name_default: str) -> 
     logic = _parse_logic(top.sub("logic") if "logic" in data else _Table(top.source, {}, "logic"))
     output = _parse_output(top.sub("output"), cycle_s) if "output" in data else OutputOptions()
     logic = replace(logic, resolver=resolver)
+    surveillance_raw: dict[str, Any] = {}
+    surveillance: SurveillanceConfig | None = None
+    if "surveillance" in data:
+        surveillance_raw = _surveillance_values(top.sub("surveillance"), {})
+        surveillance = _surveillance_config(top.sub("surveillance"), surveillance_raw)
 
     has_aircraft, has_generator = "aircraft" in data, "generator" in data
     if has_aircraft == has_generator:
@@ -420,6 +430,8 @@ def parse_scenario(data: Mapping[str, Any], source: Path, name_default: str) -> 
                     "cycle_s", f"expected at most the generated duration_s ({duration_s:g} s)"
                 )
 
+    if has_aircraft:
+        aircraft = _aircraft_surveillance(top, aircraft, surveillance_raw)
     return Scenario(
         name=name,
         description=description,
@@ -434,6 +446,7 @@ def parse_scenario(data: Mapping[str, Any], source: Path, name_default: str) -> 
         aircraft=aircraft,
         weight=generated.weight if has_generator else weight,
         notes=generated.notes if has_generator else notes,
+        surveillance=surveillance,
         output=output,
     )
 
@@ -479,6 +492,102 @@ def _parse_logic(t: _Table) -> LogicParams:
         else:  # pragma: no cover - a field type this reader does not know yet
             raise t.error(key, "this logic option cannot be set from a scenario file")
     return replace(defaults, **values)
+
+
+# [surveillance] numbers: key at the edge -> (SurveillanceConfig field, factor to SI, range,
+# unit); nacp and nacv are integers, own_source a string. acas_fdm/surveillance.py says which
+# keys belong to the transmitter, the receiver and the own navigation.
+SURVEILLANCE_NUMBERS: dict[str, tuple[str, float, _Range, str]] = {
+    "position_sigma_m": ("position_sigma_m", 1.0, NON_NEGATIVE, "m"),
+    "velocity_sigma_mps": ("velocity_sigma_mps", 1.0, NON_NEGATIVE, "m/s"),
+    "altitude_sigma_m": ("altitude_sigma_m", 1.0, NON_NEGATIVE, "m"),
+    "vertical_rate_sigma_mps": ("vertical_rate_sigma_mps", 1.0, NON_NEGATIVE, "m/s"),
+    "correlation_s": ("correlation_s", 1.0, NON_NEGATIVE, "s"),
+    "update_s": ("update_s", 1.0, _Range(0.0, 60.0, lo_open=True), "s"),
+    "latency_s": ("latency_s", 1.0, _Range(0.0, 60.0), "s"),
+    "drop_probability": ("drop_probability", 1.0, _Range(0.0, 1.0), ""),
+    "range_nm": ("range_m", NM, POSITIVE, "NM"),
+    "coast_s": ("coast_s", 1.0, _Range(0.0, 600.0), "s"),
+    "warmup_s": ("warmup_s", 1.0, _Range(0.0, 3600.0), "s"),
+    "track_accel_sigma_mps2": ("track_accel_sigma_mps2", 1.0, NON_NEGATIVE, "m/s^2"),
+    "own_position_sigma_m": ("own_position_sigma_m", 1.0, NON_NEGATIVE, "m"),
+    "own_velocity_sigma_mps": ("own_velocity_sigma_mps", 1.0, NON_NEGATIVE, "m/s"),
+    "own_altitude_sigma_m": ("own_altitude_sigma_m", 1.0, NON_NEGATIVE, "m"),
+    "own_vertical_rate_sigma_mps": ("own_vertical_rate_sigma_mps", 1.0, NON_NEGATIVE, "m/s"),
+}
+SURVEILLANCE_INTEGERS: dict[str, tuple[int, int]] = {"nacp": (1, 11), "nacv": (1, 4)}
+SURVEILLANCE_KEYS = (*SURVEILLANCE_INTEGERS, *SURVEILLANCE_NUMBERS, "own_source")
+# One table gives one key of each pair; a table naming either replaces the inherited one.
+SURVEILLANCE_EXCLUSIVE = (("nacp", "position_sigma_m"), ("nacv", "velocity_sigma_mps"))
+
+
+def _surveillance_values(t: _Table, inherited: Mapping[str, Any]) -> dict[str, Any]:
+    """The SurveillanceConfig fields ``t`` gives, over ``inherited`` (an aircraft's table
+    over the scenario's)."""
+    t.check_keys(SURVEILLANCE_KEYS)
+    values = dict(inherited)
+    for pair in SURVEILLANCE_EXCLUSIVE:
+        given = [k for k in pair if k in t.data]
+        if len(given) == 2:
+            raise t.error(pair[1], f"expected {pair[0]} or {pair[1]}, not both")
+        if given:
+            for k in pair:
+                values.pop(k, None)
+    for key, (lo, hi) in SURVEILLANCE_INTEGERS.items():
+        if key in t.data:
+            values[key] = t.integer(key, 0, lo=lo, hi=hi)
+    for key, (name, factor, ok, unit) in SURVEILLANCE_NUMBERS.items():
+        if key in t.data:
+            values[name] = t.number(key, ok=ok, unit=unit) * factor
+    if "own_source" in t.data:
+        values["own_source"] = t.enum("own_source", OwnSource, OwnSource.INDEPENDENT)
+    return values
+
+
+def _surveillance_config(t: _Table, values: Mapping[str, Any]) -> SurveillanceConfig:
+    try:
+        return SurveillanceConfig(**values)
+    except ValueError as exc:
+        raise t.error(None, f"expected a consistent surveillance table: {exc}") from None
+
+
+def _aircraft_surveillance(
+    top: _Table, aircraft: tuple[AircraftSpec, ...], base: Mapping[str, Any]
+) -> tuple[AircraftSpec, ...]:
+    """Each [[aircraft]]'s own ``surveillance`` table, merged over the scenario's."""
+    out = []
+    for i, spec in enumerate(aircraft):
+        t = top.sub("aircraft", i)
+        if "surveillance" in t.data:
+            st = t.sub("surveillance")
+            config = _surveillance_config(st, _surveillance_values(st, base))
+            spec = replace(spec, surveillance=config)
+        out.append(spec)
+    return tuple(out)
+
+
+def _surveillance_doc(
+    config: SurveillanceConfig | None, base: SurveillanceConfig | None
+) -> dict[str, Any]:
+    """``{"surveillance": table}`` for :func:`scenario_to_dict` (``{}`` for None): the
+    scenario's fields not at their defaults, or an aircraft's that differ from ``base``, the
+    scenario's (an aircraft's nacp replaces the inherited position_sigma_m and the other way
+    round, so writing the one it has is enough)."""
+    if config is None:
+        return {}
+    ref = base if base is not None else SurveillanceConfig()
+    table: dict[str, Any] = {}
+    for key in SURVEILLANCE_INTEGERS:
+        v = getattr(config, key)
+        if v is not None and v != getattr(ref, key):
+            table[key] = v
+    for key, (name, factor, _, _) in SURVEILLANCE_NUMBERS.items():
+        v = getattr(config, name)
+        if v is not None and v != getattr(ref, name) and math.isfinite(v):
+            table[key] = v / factor
+    if config.own_source is not ref.own_source:
+        table["own_source"] = config.own_source.value
+    return {"surveillance": table}
 
 
 def _aircraft_type(t: _Table, key: str, types: list[str], default: str | None = None) -> str:
@@ -939,6 +1048,7 @@ def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
                 "speed_kt": a.speed_mps / KT,
                 "vs_fpm": a.vs_mps / FPM,
                 "planned_vs_fpm": a.planned_vs_mps / FPM,
+                **_surveillance_doc(a.surveillance, scenario.surveillance),
                 "route": [
                     {"x_nm": w.east_m / NM, "y_nm": w.north_m / NM, "alt_ft": w.alt_m / FT}
                     for w in a.route
@@ -957,6 +1067,7 @@ def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
         "notes": scenario.notes,
         "reference": {"lat_deg": scenario.ref_lat_deg, "lon_deg": scenario.ref_lon_deg},
         "logic": logic,
+        **_surveillance_doc(scenario.surveillance, None),
         "output": output,
         "aircraft": aircraft,
     }
