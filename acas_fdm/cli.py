@@ -22,6 +22,11 @@ def _fly_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--out", type=Path, help="report folder (default: reports/<scenario name>)")
     p.add_argument("--plot", action="store_true", help="also write tracks.png and separation.png")
+    p.add_argument(
+        "--format",
+        choices=["csv", "parquet"],
+        help="trajectory and events files (default: the scenario's [output] format, csv)",
+    )
     p.add_argument("--workers", type=int, default=1, help="JSBSim worker processes (default 1)")
     p.add_argument("--quiet", action="store_true", help="no summary table, no progress bar")
     _replay_flags(p)
@@ -72,6 +77,16 @@ def _fly(args: argparse.Namespace) -> int:
             scenario, logic=replace(scenario.logic, resolver=Resolver(args.resolver))
         )
     model = Model(args.model) if args.model else scenario.model
+    if args.format:
+        from acas_fdm.scenario import ReportFormat
+
+        scenario = replace(
+            scenario, output=replace(scenario.output, format=ReportFormat(args.format))
+        )
+    if scenario.output.format.value == "parquet" and (args.acmi or args.kml):
+        raise InputError(
+            None, "--acmi/--kml", "replays read trajectory.csv; expected no --format parquet"
+        )
     if args.dump is not None:
         from acas_fdm.io.scenario_file import dump_scenario
 

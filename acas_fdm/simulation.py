@@ -298,7 +298,9 @@ def run_batch(
             extra_cols = [c for c in EXTRA_COLUMNS if _extra_source(c) in state.extra]
             for b, out_dir in enumerate(outs):
                 if out_dir is not None:
-                    writers[b] = ReportWriter(out_dir, extra_cols)
+                    writers[b] = ReportWriter(
+                        out_dir, extra_cols, scenarios[b].output, scenarios[b].cycle_s
+                    )
             any_writer = any(w is not None for w in writers)
             prev_vel = state.vel_mps.copy()
             prev_pos = state.pos_m.copy()
@@ -370,21 +372,22 @@ def run_batch(
                     if writer is not None:
                         rows = slice(pos * n, (pos + 1) * n)
                         ids = [s.aircraft_id for s in scenarios[b].aircraft]
-                        writer.trajectory_rows(
-                            _trajectory_rows(
-                                t,
-                                ids,
-                                _state_rows(state, rows),
-                                frames[b],
-                                accel[rows],
-                                avo.force[pos],
-                                avo.potential.u[pos],
-                                avo.mode[pos],
-                                _setpoint_rows(sp, rows),
-                                routes.idx[rows] + routes.done[rows],
-                                extra_cols,
+                        if writer.records(k):
+                            writer.trajectory_rows(
+                                _trajectory_rows(
+                                    t,
+                                    ids,
+                                    _state_rows(state, rows),
+                                    frames[b],
+                                    accel[rows],
+                                    avo.force[pos],
+                                    avo.potential.u[pos],
+                                    avo.mode[pos],
+                                    _setpoint_rows(sp, rows),
+                                    routes.idx[rows] + routes.done[rows],
+                                    extra_cols,
+                                )
                             )
-                        )
                         writer.event_rows([_event_row(e, ids) for e in closed[pos]])
                 if progress is not None:
                     los_pairs = sum(monitor.pairs_in_state("los", p) for p in range(n_act))

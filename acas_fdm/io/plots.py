@@ -12,10 +12,11 @@ def plot_run(out_dir: Path, h0_m: float, v0_m: float, title: str | None = None) 
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    import pandas as pd
+
+    from acas_fdm.io.reports import read_table
 
     name = title or out_dir.name
-    traj = pd.read_csv(out_dir / "trajectory.csv")
+    traj = read_table(out_dir, "trajectory")  # .parquet or .csv
     fig, ax = plt.subplots(figsize=(7, 7))
     for aid, g in traj.groupby("aircraft", sort=False):
         ax.plot(g["x_nm"], g["y_nm"], label=str(aid), lw=1.2)

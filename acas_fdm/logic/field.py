@@ -1,8 +1,10 @@
 """Conflict detection: the parameters tau, s, d of every pair, their potentials, the
 dominating potential and its analytic gradient with respect to own position.
 
-Pairwise arrays are (N, N) (or (N, N, 3)); entry ``[i, j]`` is own aircraft ``i`` looking
-at intruder ``j``: ``r = x_j - x_i``, ``w = v_j - v_i``. The diagonal is masked out.
+Pairwise arrays are (N, K) (or (N, K, 3)); entry ``[i, k]`` is own aircraft ``i`` looking
+at the intruder ``j`` of its slot ``k``: ``r = x_j - x_i``, ``w = v_j - v_i``. In the dense
+layout ``K = N``, ``j = k`` and the diagonal is masked out; in a sparse one the slots hold
+the aircraft's neighbours only (logic/pairs.py), the unused slots masked out likewise.
 Every function also takes a batch of independent runs: per-aircraft arrays (..., N[, 3]),
 pair arrays (..., N, N[, 3]), reductions over the intruders along the pair axes only, so a
 run's values do not depend on the batch it is in.
@@ -22,11 +24,11 @@ Readings (DESIGN.md section 2):
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
 
 import numpy as np
 from numpy.typing import NDArray
 
+from acas_fdm.logic.pairs import Layout, dense
 from acas_fdm.logic.params import LogicParams
 
 F64 = NDArray[np.float64]
@@ -53,34 +55,30 @@ class PairParameters:
     tau: F64  # (N, N)
     s: F64  # (N, N)
     s_own_active: B  # (N, N) s comes from s_i (own motion), else from s_j
-    offdiag: B  # (N, N)
-
-
-@lru_cache(maxsize=64)
-def _offdiag(n: int) -> B:
-    """(N, N) True off the diagonal (cached: read-only, shared)."""
-    out = ~np.eye(n, dtype=bool)
-    out.flags.writeable = False
-    return out
+    offdiag: B  # (N, N) off the diagonal, or (..., N, K) the slots in use
+    layout: Layout
 
 
 def scale_vector(params: LogicParams) -> F64:
     return np.array([1.0, 1.0, params.rho**2])
 
 
-def pair_parameters(pos_m: F64, vel_mps: F64, params: LogicParams) -> PairParameters:
-    """The three significant parameters (paper 3.1) for every ordered pair."""
-    n = pos_m.shape[-2]
+def pair_parameters(
+    pos_m: F64, vel_mps: F64, params: LogicParams, layout: Layout | None = None
+) -> PairParameters:
+    """The three significant parameters (paper 3.1) for every ordered pair of the
+    ``layout`` (default: dense, all pairs)."""
+    lay = dense(pos_m.shape[-2]) if layout is None else layout
     dvec = scale_vector(params)
-    r = pos_m[..., None, :, :] - pos_m[..., :, None, :]
-    w = vel_mps[..., None, :, :] - vel_mps[..., :, None, :]
+    r = lay.oth3(pos_m) - pos_m[..., :, None, :]
+    w = lay.oth3(vel_mps) - vel_mps[..., :, None, :]
     dr = r * dvec
     d2 = np.einsum("...ijk,...ijk->...ij", dr, r)
     d = np.sqrt(d2)
     q = np.einsum("...ijk,...ijk->...ij", dr, w)
     p_own = np.einsum("...ijk,...ik->...ij", dr, vel_mps)
-    p_oth = np.einsum("...ijk,...jk->...ij", dr, vel_mps)
-    offdiag = _offdiag(n)
+    p_oth = lay.dot_oth(dr, vel_mps)
+    offdiag = lay.offdiag
     with np.errstate(all="ignore"):
         tau = np.where((q < 0.0) & offdiag, -d2 / q, np.inf)
         s_own = np.where((p_own > 0.0) & offdiag, d2 / p_own, np.inf)
@@ -100,6 +98,7 @@ def pair_parameters(pos_m: F64, vel_mps: F64, params: LogicParams) -> PairParame
         s=s,
         s_own_active=s_own_active,
         offdiag=offdiag,
+        layout=lay,
     )
 
 
@@ -213,7 +212,7 @@ def _gradients(pp: PairParameters, params: LogicParams, vel_mps: F64) -> tuple[F
     g_tau = (two_dr * q - d2 * dw) / (q * q)
     dv = vel_mps * dvec
     dv_own = dv[..., :, None, :]  # broadcast over j
-    dv_oth = dv[..., None, :, :]  # broadcast over i
+    dv_oth = pp.layout.oth3(dv)  # the intruder's
     p_own = np.where(pp.p_own == 0.0, 1.0, pp.p_own)[..., None]
     p_oth = np.where(pp.p_oth == 0.0, -1.0, pp.p_oth)[..., None]
     g_s_own = -(two_dr * p_own - d2 * dv_own) / (p_own * p_own)

@@ -19,6 +19,7 @@ from acas_fdm.logic.field import (
     potential_terms,
     scale_vector,
 )
+from acas_fdm.logic.pairs import Layout, dense
 from acas_fdm.logic.params import LevelOff, LogicParams, Resolver, Saturation
 from acas_fdm.logic.sliding import (
     MODE_LEVEL_OFF,
@@ -92,20 +93,26 @@ def _visible(r: F64, params: LogicParams, offdiag: B, range_m: F64 | None) -> B:
 
 
 def avoidance(
-    traffic: Traffic, params: LogicParams, u_max_mps2: F64, range_m: F64 | None = None
+    traffic: Traffic,
+    params: LogicParams,
+    u_max_mps2: F64,
+    range_m: F64 | None = None,
+    layout: Layout | None = None,
 ) -> Avoidance:
     """Pair forces of the resolver in ``params.resolver``; passive aircraft do not avoid.
 
     A batch of independent runs: every array of ``traffic`` and ``u_max_mps2`` with the
     batch shape in front, ``range_m`` each run's detection range (default
     ``params.range_m``); the forces on a run's aircraft are summed over its own
-    intruders only (the pair axis), so they do not depend on the batch."""
+    intruders only (the pair axis), so they do not depend on the batch. ``layout``: which
+    intruders each aircraft's pair slots hold (default all: logic/pairs.py); a sparse one
+    must hold every pair within range."""
     pos, vel = traffic.pos_m, traffic.vel_mps
-    n = pos.shape[-2]
-    pair_shape = (*pos.shape[:-1], n)  # (..., N, N)
-    pp = pair_parameters(pos, vel, params)
+    lay = dense(pos.shape[-2]) if layout is None else layout
+    pair_shape = (*pos.shape[:-1], lay.k)  # (..., N, K)
+    pp = pair_parameters(pos, vel, params, lay)
     visible = _visible(pp.r, params, pp.offdiag, range_m)
-    eta_scale = np.where(traffic.cooperative[..., None, :], 1.0, params.passive_factor)
+    eta_scale = np.where(lay.oth(traffic.cooperative), 1.0, params.passive_factor)
     eta_scale = np.broadcast_to(eta_scale, pair_shape)
     pot = potential(pp, params, vel, eta_scale, u_max_mps2, visible, range_m)
     avoiding = pot.active & traffic.cooperative[..., :, None]
@@ -136,7 +143,14 @@ def avoidance(
         mode = np.full(pair_shape, MODE_REPULSIVE, dtype=np.int64)
     else:
         dirs = sliding_directions(
-            pot.normal, pp.r, vel, traffic.acc_mps2, traffic.cooperative, traffic.address, params
+            pot.normal,
+            pp.r,
+            vel,
+            traffic.acc_mps2,
+            traffic.cooperative,
+            traffic.address,
+            params,
+            lay,
         )
         unit, mode, level_speed = dirs.unit, dirs.mode, dirs.level_speed_mps
         if params.repulsive_blend_rad != 0.0 or params.adaptive_blend_rad != 0.0:
@@ -148,7 +162,7 @@ def avoidance(
             flee = np.where(norm > 1e-9, flee / np.where(norm > 1e-9, norm, 1.0), 0.0)
             angle = np.full(pair_shape, params.repulsive_blend_rad)
             if params.adaptive_blend_rad != 0.0:
-                mean = vel[..., :, None, :2] + vel[..., None, :, :2]
+                mean = vel[..., :, None, :2] + lay.oth3(vel)[..., :2]
                 mnorm = np.linalg.norm(mean, axis=-1)
                 lh = unit[..., :2]
                 align = np.abs(np.einsum("...ijk,...ijk->...ij", lh, mean)) / np.where(
@@ -203,7 +217,7 @@ def release(
         threat &= pp.q <= 0.0
     count = threat.sum(axis=-1)
     others_own = count[..., :, None] - threat
-    others_oth = count[..., None, :] - threat.swapaxes(-1, -2)
+    others_oth = pp.layout.oth(count) - pp.layout.transpose(threat)
     return np.where((others_own > 0) | (others_oth > 0), 1.0, fade)
 
 
@@ -271,9 +285,11 @@ def commands(
     params: LogicParams,
     u_max_mps2: F64,
     range_m: F64 | None = None,
+    layout: Layout | None = None,
 ) -> tuple[F64, Avoidance]:
     """The acceleration command of every aircraft, ``a_i = F_att + sum_j F_ij`` (a batch
-    of runs as in :func:`avoidance`)."""
+    of runs and the pair ``layout`` as in :func:`avoidance`; the baselines are dense
+    only)."""
     att = attractive_force(
         traffic.pos_m,
         traffic.vel_mps,
@@ -285,8 +301,10 @@ def commands(
         plan.leg_start_m,
     )
     if params.resolver in (Resolver.MVP, Resolver.VO):
+        if layout is not None and not layout.dense:
+            raise ValueError("the mvp and vo baselines take the dense pair layout only")
         return baseline(traffic, plan, att, params, u_max_mps2, range_m)
-    avo = avoidance(traffic, params, u_max_mps2, range_m)
+    avo = avoidance(traffic, params, u_max_mps2, range_m, layout)
     if (
         params.att_accel_avoiding_mps2 < params.att_accel_max_mps2
         and params.resolver is not Resolver.NONE
@@ -411,14 +429,16 @@ def vertical_split(
     aircraft moving towards the threat above turns back towards the one below, and so
     on every cycle). Each pair's share is the same for (i, j) and (j, i) and its sense
     is odd, so two aircraft alone split in mirror image."""
-    n = traffic.pos_m.shape[-2]
+    lay = avo.pairs.layout
     pp = _level_pairs(avo.pairs, traffic.vel_mps)
-    eta_scale = np.where(traffic.cooperative[..., None, :], 1.0, params.passive_factor)
-    eta_scale = np.broadcast_to(eta_scale, (*traffic.pos_m.shape[:-1], n))
+    coop_oth = lay.oth(traffic.cooperative)
+    eta_scale = np.where(coop_oth, 1.0, params.passive_factor)
+    eta_scale = np.broadcast_to(eta_scale, (*traffic.pos_m.shape[:-1], lay.k))
     # U (saturated) in level flight: the largest term (+inf inside the protection volume)
     # capped at the limit, as in ``potential``, without the gradients.
     terms = potential_terms(pp, params, eta_scale, range_m)
-    u_level = np.where(avo.visible, np.minimum(terms.max(axis=-1), u_max_mps2[..., :, None]), 0.0)
+    u_top = np.where(avo.visible, terms.max(axis=-1), 0.0)
+    u_level = np.minimum(u_top, u_max_mps2[..., :, None])
     rx, ry = pp.r[..., 0], pp.r[..., 1]
     h2 = rx * rx + ry * ry
     # Horizontal range rate times the range (same for (i, j) and (j, i)).
@@ -429,19 +449,20 @@ def vertical_split(
         # this never splits) and not parting fast (a pair that has passed).
         & (h2 < params.vertical_split_near_m**2)
         & (rdot_h < params.vertical_split_diverging_mps * np.sqrt(h2))
-        & (traffic.cooperative[..., None, :] | params.vertical_split_passive)
+        & (coop_oth | params.vertical_split_passive)
         & traffic.cooperative[..., :, None]
         & (np.abs(pp.r[..., 2]) < params.vertical_split_band_m)
         & (u_level >= params.vertical_split_level * u_max_mps2[..., :, None])
     )
     weight = np.where(applies, u_level, 0.0)
-    fade = release(avo.pairs, pp, avo.potential.u_raw, avo.visible, params)  # level flight
+    # The release in level flight too, its crowds (who else threatens) included.
+    fade = release(pp, pp, u_top, avo.visible, params)
     if fade is not None:
         weight = weight * fade
     total = weight.sum(axis=-1)  # over the intruders j
     # The weighted mean sense: +-1 against threats all on one side, about 0 between
     # threats above and below (hold there rather than chatter between them).
-    senses = split_senses(pp.r, traffic.address)
+    senses = split_senses(pp.r, traffic.address, lay)
     if params.vertical_split_fade_m < params.vertical_split_band_m:
         fade = (params.vertical_split_band_m - np.abs(pp.r[..., 2])) / (
             params.vertical_split_band_m - params.vertical_split_fade_m
@@ -456,11 +477,12 @@ def _level_pairs(pp: PairParameters, vel_mps: F64) -> PairParameters:
     what does not depend on the velocities (r, D r, d)."""
     vh = vel_mps.copy()
     vh[..., 2] = 0.0
-    w = vh[..., None, :, :] - vh[..., :, None, :]
+    vh_oth = pp.layout.oth3(vh)
+    w = vh_oth - vh[..., :, None, :]
     rx, ry = pp.r[..., 0], pp.r[..., 1]
     q = rx * w[..., 0] + ry * w[..., 1]  # r^T D w with w_z = 0
     p_own = rx * vh[..., :, None, 0] + ry * vh[..., :, None, 1]
-    p_oth = rx * vh[..., None, :, 0] + ry * vh[..., None, :, 1]
+    p_oth = rx * vh_oth[..., 0] + ry * vh_oth[..., 1]
     offdiag = pp.offdiag
     with np.errstate(all="ignore"):
         tau = np.where((q < 0.0) & offdiag, -pp.d2 / q, np.inf)

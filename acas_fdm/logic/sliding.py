@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from acas_fdm.logic.pairs import Layout, dense
 from acas_fdm.logic.params import LevelOff, LogicParams, SignBy, TieBreak
 
 F64 = NDArray[np.float64]
@@ -98,15 +99,17 @@ def sliding_directions(
     cooperative: B,
     address: I64,
     params: LogicParams,
+    layout: Layout | None = None,
 ) -> Directions:
-    """Unit sliding direction of every pair; ``normal`` (N, N, 3) is the unit gradient of
-    the dominating potential, ``r`` (N, N, 3) the relative positions, ``cooperative`` the
-    intruder's equipage per aircraft."""
-    pair_shape = normal.shape[:-1]  # (..., N, N)
+    """Unit sliding direction of every pair; ``normal`` (N, K, 3) is the unit gradient of
+    the dominating potential, ``r`` (N, K, 3) the relative positions, ``cooperative`` the
+    equipage per aircraft, ``layout`` the pair slots (default dense)."""
+    lay = dense(vel_mps.shape[-2]) if layout is None else layout
+    pair_shape = normal.shape[:-1]  # (..., N, K)
     ez = np.array([0.0, 0.0, 1.0])
-    # (1, N) and (N, 1) operands broadcast against the (N, N) pair arrays.
-    coop = cooperative[..., None, :]
-    own_lower = address[..., :, None] < address[..., None, :]
+    # Own (N, 1) and intruder (1, N) or (N, K) operands broadcast against the pair arrays.
+    coop = lay.oth(cooperative)
+    own_lower = address[..., :, None] < lay.oth(address)
 
     # l = grad U x z: horizontal, in the tangent plane; right of the line of sight.
     l_raw = np.stack([normal[..., 1], -normal[..., 0], np.zeros(pair_shape)], axis=-1)
@@ -123,7 +126,7 @@ def sliding_directions(
     sv = signing_vectors(vel_mps, acc_mps2, params)
     sv_h = sv.copy()
     sv_h[..., 2] = 0.0
-    rel_h = sv_h[..., :, None, :] - sv_h[..., None, :, :]  # i minus j
+    rel_h = sv_h[..., :, None, :] - lay.oth3(sv_h)  # i minus j
     hv = np.where(coop[..., None], rel_h, sv_h[..., :, None, :])
     proj = np.einsum("...ijk,...ijk->...ij", l_hat, hv)
     hv_norm = _norm(hv)
@@ -143,7 +146,7 @@ def sliding_directions(
     else:
         # The lower address follows the rules of the air, the other mirrors it.
         own_rule = np.einsum("...ijk,...ik->...ij", l_hat, right)
-        oth_rule = -np.einsum("...ijk,...jk->...ij", l_hat, right)
+        oth_rule = -lay.dot_oth(l_hat, right)
         coop_tie = _sign(np.where(own_lower, own_rule, oth_rule))
     tie_sign = np.where(coop, coop_tie, rules_of_air)
     tie_sign = np.where(tie_sign == 0.0, 1.0, tie_sign)
@@ -151,7 +154,7 @@ def sliding_directions(
     if params.sign_by is SignBy.LOS_RIGHT:
         h_sign = np.where(coop, 1.0, h_sign)
     if params.sign_by is SignBy.MISS or params.passive_by_miss:
-        m_sign, m_tie = _miss_signs(l_hat, r, vel_mps, tie_sign, params)
+        m_sign, m_tie = _miss_signs(l_hat, r, vel_mps, tie_sign, params, lay)
         by_miss = True if params.sign_by is SignBy.MISS else ~coop
         h_sign = np.where(by_miss, m_sign, h_sign)
         tie = np.where(by_miss, m_tie, tie)
@@ -169,13 +172,13 @@ def sliding_directions(
     # Within a metre of the other's level counts as towards it (crossing through it),
     # so that rounding of the altitudes never flips the rule.
     level = np.abs(dz) <= 1.0
-    vz_own, vz_oth = vz[..., :, None], vz[..., None, :]
+    vz_own, vz_oth = vz[..., :, None], lay.oth(vz)
     toward_own = ((vz_own * dz > 0.0) | level) & (np.abs(vz_own) > thr)
     toward_oth = ((vz_oth * (-dz) > 0.0) | level) & (np.abs(vz_oth) > thr)
     szv = sv[..., 2]
     s_own = _sign(szv)[..., :, None]
-    s_oth = _sign(szv)[..., None, :]
-    s_rel = _sign(szv[..., :, None] - szv[..., None, :])
+    s_oth = lay.oth(_sign(szv))
+    s_rel = _sign(szv[..., :, None] - lay.oth(szv))
     if params.level_off is LevelOff.TANGENT:
         pez = ez - normal[..., 2:3] * normal
         pez_hat, pez_norm = _unit(pez)
@@ -199,14 +202,15 @@ def sliding_directions(
     # climbing threshold itself (else it becomes a climber towards the aircraft beyond
     # it, and so on down a cascade); both sides compute the same cap.
     room_own = np.maximum(thr - avz[..., :, None], 0.0)  # (N, N) or (N, 1): i's room
-    room_oth = np.maximum(thr - avz[..., None, :], 0.0)  # j's room
+    avz_oth = lay.oth(avz)
+    room_oth = np.maximum(thr - avz_oth, 0.0)  # j's room
     level_speed = np.where(
         toward_own & toward_oth,
         np.abs(vz_own - vz_oth),
         np.where(
             toward_own,
             np.minimum(avz[..., :, None], room_oth),
-            np.where(toward_oth, np.minimum(avz[..., None, :], room_own), 0.0),
+            np.where(toward_oth, np.minimum(avz_oth, room_own), 0.0),
         ),
     )
     unit = np.where(vertical_ok[..., None], vertical, horizontal)
@@ -215,14 +219,14 @@ def sliding_directions(
 
 
 def _miss_signs(
-    l_hat: F64, r: F64, vel_mps: F64, tie_sign: F64, params: LogicParams
+    l_hat: F64, r: F64, vel_mps: F64, tie_sign: F64, params: LogicParams, lay: Layout
 ) -> tuple[F64, B]:
     """(N, N) sign of ``l`` that moves own aircraft i away from where j will be, relative
     to i, at their horizontal closest point of approach (straight-line prediction; now if
     they are parting), and where that is a tie (the predicted miss is within
     ``tie_tolerance`` of along the line of ``l``'s normal, or under a metre): there the
     tie-break ``tie_sign`` decides. Odd in (i, j): ``m`` and ``l`` both change sign."""
-    w = vel_mps[..., None, :, :] - vel_mps[..., :, None, :]  # v_j - v_i
+    w = lay.oth3(vel_mps) - vel_mps[..., :, None, :]  # v_j - v_i
     rx, ry, wx, wy = r[..., 0], r[..., 1], w[..., 0], w[..., 1]
     ww = wx * wx + wy * wy
     t_cpa = np.maximum(-(rx * wx + ry * wy) / np.where(ww > 1e-12, ww, 1.0), 0.0)
@@ -234,10 +238,11 @@ def _miss_signs(
     return np.where(tie, tie_sign, _sign(proj)), tie
 
 
-def split_senses(r: F64, address: I64) -> F64:
+def split_senses(r: F64, address: I64, layout: Layout | None = None) -> F64:
     """(N, N) vertical sense of the vertical split of own aircraft i against j: +1 (up)
     when above j, -1 when below, an exact tie (within a metre) by address, the lower one
     down. ``split_senses(r, a)[j, i] == -split_senses(r, a)[i, j]``."""
     dz = r[..., 2]  # z_j - z_i
-    own_lower = address[..., :, None] < address[..., None, :]
+    lay = dense(address.shape[-1]) if layout is None else layout
+    own_lower = address[..., :, None] < lay.oth(address)
     return np.where(np.abs(dz) <= 1.0, np.where(own_lower, -1.0, 1.0), -_sign(dz))

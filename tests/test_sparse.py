@@ -1,0 +1,163 @@
+"""The sparse pair layout (neighbour lists within range, logic/pairs.py, acas_fdm/neighbours.py)
+gives the dense layout's commands: the same pair forces at the same pairs, the same sums,
+batches included, for every logic option; any superset of the pairs within range does too."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from acas_fdm.logic.pairs import dense, from_pairs
+from acas_fdm.logic.params import LogicParams, Resolver
+from acas_fdm.logic.resolve import Avoidance, Plan, Traffic, commands
+from acas_fdm.logic.sliding import MODE_NONE
+from acas_fdm.neighbours import layout_within, pairs_within
+from acas_fdm.units import FT, KT, NM
+from tests.test_batch import LOGIC_OPTIONS
+
+SFF_OPTIONS = [p for p in LOGIC_OPTIONS if p.resolver not in (Resolver.MVP, Resolver.VO)]
+
+
+def _traffic(rng: np.random.Generator, runs: int, n: int, side_m: float) -> tuple[Traffic, Plan]:
+    """``runs`` pictures of n aircraft spread over a square of ``side_m``: most pairs
+    beyond range, some close enough to interact."""
+    pos = np.stack(
+        [
+            rng.uniform(0.0, side_m, (runs, n)),
+            rng.uniform(0.0, side_m, (runs, n)),
+            rng.choice([29000 * FT, 30000 * FT, 31000 * FT], (runs, n))
+            + rng.uniform(-300 * FT, 300 * FT, (runs, n)),
+        ],
+        axis=-1,
+    )
+    hdg = rng.uniform(0, 2 * np.pi, (runs, n))
+    spd = rng.uniform(380 * KT, 460 * KT, (runs, n))
+    vz = rng.choice([0.0, 5.0, -8.0, 1.0], (runs, n))
+    vel = np.stack([spd * np.sin(hdg), spd * np.cos(hdg), vz], axis=-1)
+    traffic = Traffic(
+        pos_m=pos,
+        vel_mps=vel,
+        acc_mps2=rng.uniform(-1.0, 1.0, (runs, n, 3)),
+        cooperative=rng.uniform(size=(runs, n)) < 0.7,
+        address=rng.permutation(runs * n).reshape(runs, n).astype(np.int64) + 0xA00000,
+    )
+    ahead = pos[..., :2] + 100 * NM * np.stack([np.sin(hdg), np.cos(hdg)], axis=-1)
+    plan = Plan(
+        target_m=np.concatenate([ahead, np.full((runs, n, 1), 30000 * FT)], axis=-1),
+        has_target=rng.uniform(size=(runs, n)) < 0.9,
+        speed_mps=spd,
+        planned_vs_mps=np.full((runs, n), 8.0),
+        leg_start_m=pos[..., :2] - 10 * NM,
+        planned_alt_m=pos[..., 2] + rng.uniform(-800.0, 800.0, (runs, n)),
+        start_alt_m=pos[..., 2] + rng.uniform(-800.0, 800.0, (runs, n)),
+    )
+    return traffic, plan
+
+
+def _scatter(avo: Avoidance, field: np.ndarray, n: int) -> np.ndarray:
+    """A sparse pair array (runs, N, K, ...) at its dense places (runs, N, N, ...), 0 elsewhere."""
+    lay = avo.pairs.layout
+    assert lay.index is not None and lay.valid is not None
+    runs = field.shape[0]
+    out = np.zeros((runs, n, n, *field.shape[3:]), dtype=field.dtype)
+    b, i, k = np.nonzero(lay.valid)
+    out[b, i, lay.index[b, i, k] - b * n] = field[b, i, k]
+    return out
+
+
+def _assert_same(avo_d: Avoidance, avo_s: Avoidance, n: int) -> None:
+    np.testing.assert_allclose(avo_s.force, avo_d.force, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(_scatter(avo_s, avo_s.pair_force, n), avo_d.pair_force, atol=1e-12)
+    np.testing.assert_array_equal(_scatter(avo_s, avo_s.mode, n), avo_d.mode)
+    u_d = np.where(avo_d.visible, avo_d.potential.u, 0.0)
+    np.testing.assert_allclose(_scatter(avo_s, avo_s.potential.u, n), u_d, atol=1e-12)
+
+
+@pytest.mark.parametrize("params", SFF_OPTIONS, ids=range(len(SFF_OPTIONS)))
+def test_sparse_commands_are_the_dense_ones(params: LogicParams) -> None:
+    rng = np.random.default_rng(11)
+    runs, n = 3, 48
+    traffic, plan = _traffic(rng, runs, n, 90 * NM)
+    u_max = rng.uniform(1.5, 3.0, (runs, n))
+    ranges = np.array([12 * NM, 25 * NM, 40 * NM])
+    accel_d, avo_d = commands(traffic, plan, params, u_max, ranges)
+    layout = layout_within(traffic.pos_m, ranges)
+    assert layout.k < n  # really sparse
+    accel_s, avo_s = commands(traffic, plan, params, u_max, ranges, layout)
+    np.testing.assert_allclose(accel_s, accel_d, rtol=0, atol=1e-12)
+    _assert_same(avo_d, avo_s, n)
+    if params.resolver is not Resolver.NONE:
+        assert (avo_s.mode != MODE_NONE).sum() >= 4  # the sample avoids
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), extra=st.integers(0, 200))
+def test_any_superset_of_the_pairs_in_range_gives_the_same_commands(seed: int, extra: int) -> None:
+    rng = np.random.default_rng(seed)
+    runs, n = 2, 20
+    traffic, plan = _traffic(rng, runs, n, 70 * NM)
+    u_max = np.full((runs, n), 2.5)
+    params = LogicParams()
+    accel_d, avo_d = commands(traffic, plan, params, u_max)
+    first, second = pairs_within(traffic.pos_m, params.range_m)
+    # Pairs beyond range added at random (within each run): they must change nothing.
+    b = rng.integers(0, runs, extra)
+    i, j = rng.integers(0, n, extra), rng.integers(0, n, extra)
+    keep = i != j
+    lo, hi = np.minimum(i, j)[keep] + b[keep] * n, np.maximum(i, j)[keep] + b[keep] * n
+    codes = np.unique(np.concatenate([first * runs * n + second, lo * runs * n + hi]))
+    layout = from_pairs(codes // (runs * n), codes % (runs * n), (runs,), n)
+    accel_s, avo_s = commands(traffic, plan, params, u_max, None, layout)
+    np.testing.assert_allclose(accel_s, accel_d, rtol=0, atol=1e-12)
+    _assert_same(avo_d, avo_s, n)
+
+
+def test_cooperative_pair_forces_stay_antisymmetric_in_the_sparse_layout() -> None:
+    rng = np.random.default_rng(5)
+    runs, n = 2, 60
+    traffic, plan = _traffic(rng, runs, n, 80 * NM)
+    traffic = Traffic(
+        pos_m=traffic.pos_m,
+        vel_mps=traffic.vel_mps,
+        acc_mps2=traffic.acc_mps2,
+        cooperative=np.ones((runs, n), dtype=bool),
+        address=traffic.address,
+    )
+    params = LogicParams(vertical_band_m=0.0)
+    _, avo = commands(
+        traffic,
+        plan,
+        params,
+        np.full((runs, n), 2.5),
+        None,
+        layout_within(traffic.pos_m, params.range_m),
+    )
+    lay = avo.pairs.layout
+    assert lay.reverse is not None
+    f = avo.pair_force.reshape(-1, 3)
+    back = f[lay.reverse.reshape(-1)].reshape(avo.pair_force.shape)
+    assert (avo.mode != MODE_NONE).any()
+    np.testing.assert_array_equal(
+        np.where(lay.offdiag[..., None], back, 0.0),
+        np.where(lay.offdiag[..., None], -avo.pair_force, 0.0),
+    )
+
+
+def test_layout_slots_and_reverse() -> None:
+    """Each slot's reverse is the slot of the same pair seen from the other side; padding
+    points at the aircraft itself and is masked out."""
+    first = np.array([0, 0, 1, 4, 5])
+    second = np.array([1, 2, 3, 5, 7])  # run 0: aircraft 0-3, run 1: 4-7
+    lay = from_pairs(first, second, (2,), 4)
+    assert lay.index is not None and lay.valid is not None and lay.reverse is not None
+    assert lay.k == 2
+    idx, valid, rev = lay.index.reshape(-1, 2), lay.valid.reshape(-1), lay.reverse.reshape(-1)
+    flat_idx = idx.reshape(-1)
+    for s in np.flatnonzero(valid):
+        i, j = s // 2, flat_idx[s]
+        assert flat_idx[rev[s]] == i and rev[s] // 2 == j
+    assert not valid[2 * 2 + 1]  # aircraft 2 has one neighbour: its second slot is padding
+    assert flat_idx[2 * 2 + 1] == 2
+    assert dense(4).k == 4 and dense(4).dense
