@@ -12,6 +12,14 @@
 
 Route following is the same path: the attractive force is part of the command, so an
 aircraft flies its plan when nothing threatens it.
+
+In wind, "track", "speed" and ``a_lat`` / ``a_long`` above are taken relative to the *air*
+(the ground velocity minus the wind the aircraft's air data measure, ``FleetState.extra``):
+a coordinated turn turns the air-relative velocity, the autothrottle holds true airspeed,
+and in a wind constant in time the ground-frame command is also the air-relative
+acceleration, so the bank and airspeed targets carry the wind-correction (crab) angle.
+(Wind shear while climbing adds ``dw/dz v_z``, not compensated: the attraction's velocity
+loop absorbs it.) No wind set: the air velocity is the ground velocity, bit for bit.
 """
 
 from __future__ import annotations
@@ -24,6 +32,7 @@ from numpy.typing import NDArray
 from acas_fdm.atmosphere import cas_to_tas, speed_of_sound
 from acas_fdm.dynamics.base import Envelope, FleetState, Setpoints
 from acas_fdm.units import G0
+from acas_fdm.wind import air_velocity
 
 F64 = NDArray[np.float64]
 
@@ -92,7 +101,7 @@ def setpoints(
     ``previous`` values by at most the vertical / longitudinal acceleration bound times
     the cycle."""
     gp = params or GuidanceParams()
-    vel = state.vel_mps
+    vel = air_velocity(state)
     vh = vel[:, :2]
     speed = np.sqrt(vh[:, 0] * vh[:, 0] + vh[:, 1] * vh[:, 1])
     safe = np.where(speed > 1e-6, speed, 1.0)

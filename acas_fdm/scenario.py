@@ -11,6 +11,7 @@ from pathlib import Path
 
 from acas_fdm.logic.params import LogicParams
 from acas_fdm.surveillance import SurveillanceConfig
+from acas_fdm.wind import Wind
 
 
 class Equipage(Enum):
@@ -80,6 +81,7 @@ class Scenario:
     # [surveillance] (None: perfect, every aircraft sees the truth); per-aircraft
     # overrides are on the AircraftSpec; surveillance_configs() resolves both
     surveillance: SurveillanceConfig | None = None
+    wind: Wind | None = None  # [wind]: the air mass's motion (None: still air)
     output: OutputOptions = field(default_factory=OutputOptions)
 
     @property

@@ -32,6 +32,7 @@ from acas_fdm.monitor import Event, ManoeuvreMonitor, SeparationMonitor
 from acas_fdm.routes import Routes
 from acas_fdm.scenario import Equipage, Model, Scenario
 from acas_fdm.units import FPM, FT, KT, NM
+from acas_fdm.wind import Wind, air_velocity, plan_over_ground
 
 F64 = NDArray[np.float64]
 
@@ -134,6 +135,16 @@ def make_dynamics(model: Model, frame: LocalFrame, workers: int = 1) -> Dynamics
     return JSBSimDynamics(frame, workers=workers)
 
 
+def set_wind(dyn: Dynamics, wind: Wind | None) -> None:
+    """Fly the dynamics in ``wind`` (every model here has ``set_wind``; one without it can
+    only fly in still air)."""
+    setter = getattr(dyn, "set_wind", None)
+    if setter is not None:
+        setter(wind)
+    elif wind is not None:
+        raise ValueError(f"{type(dyn).__name__} cannot fly in wind (no set_wind)")
+
+
 @contextmanager
 def stop_on_signals() -> Iterator[None]:
     """Turn SIGTERM into an exception so the reports get finalised (SIGINT already is)."""
@@ -154,7 +165,7 @@ def stop_on_signals() -> Iterator[None]:
 
 def batch_key(scenario: Scenario, model: Model | None = None) -> tuple[object, ...]:
     """Scenarios with the same key fly together in :func:`run_batch`: the same model,
-    number of aircraft, cycle and logic parameters but the detection range (routes of any
+    number of aircraft, cycle, wind and logic parameters but the detection range (routes of any
     length: shorter ones are padded, and padding changes no run's arithmetic).
     They may differ in the range, the duration, the aircraft (types, start states,
     routes, equipage, addresses), the seed and the reference point."""
@@ -163,6 +174,7 @@ def batch_key(scenario: Scenario, model: Model | None = None) -> tuple[object, .
         scenario.n,
         scenario.cycle_s,
         replace(scenario.logic, range_m=0.0),
+        scenario.wind,
     )
 
 
@@ -250,6 +262,7 @@ def run_batch(
     duration_s = max(sc.duration_s for sc in scenarios)
 
     dyn = dynamics if dynamics is not None else make_dynamics(model, frames[0], workers)
+    set_wind(dyn, first.wind)
     if n_runs > 1 and not isinstance(dyn, BatchDynamics):
         raise ValueError("batched runs need dynamics that can drop finished runs (keep)")
     writers: list[ReportWriter | None] = [None] * n_runs
@@ -321,7 +334,7 @@ def run_batch(
                     routes.done & ~np.isnan(routes.reached_time_s), 0.0, step_len
                 )
                 stats.flown += routes.update(t, state.pos_m)
-                plan = routes.plan()
+                plan = plan_over_ground(routes.plan(), state, params)
                 traffic = Traffic(
                     pos_m=state.pos_m.reshape(*shape, 3),
                     vel_mps=state.vel_mps.reshape(*shape, 3),
@@ -596,7 +609,8 @@ def _trajectory_rows(
         lat, lon = state.extra["lat_rad"], state.extra["lon_rad"]
     else:
         lat, lon, _ = frame.to_geodetic(pos)
-    heading = np.rad2deg(np.mod(np.arctan2(vel[:, 0], vel[:, 1]), 2 * np.pi))
+    air = air_velocity(state)  # heading: of the velocity relative to the air
+    heading = np.rad2deg(np.mod(np.arctan2(air[:, 0], air[:, 1]), 2 * np.pi))
     gs = np.linalg.norm(vel[:, :2], axis=-1)
     threat = u.max(axis=1) if len(u) > 1 else np.zeros(len(ids))
     strongest = np.argmax(u, axis=1) if len(u) > 1 else np.zeros(len(ids), dtype=int)

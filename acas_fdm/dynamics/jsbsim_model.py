@@ -16,10 +16,25 @@ the trim succeeds with the engines off, so they are started first; the gear star
 stock 737 opens a telnet server at ``run_ic`` unless ``disable_input`` is called (the copies
 also drop every ``<input>``/``<output>`` element); writing a missing property creates it, so
 every name written is checked against the catalogue after loading.
+
+Wind (:meth:`JSBSimDynamics.set_wind`) is JSBSim's own atmosphere wind,
+``atmosphere/wind-north-fps`` / ``wind-east-fps`` / ``wind-down-fps``: the velocity of the air
+in the aircraft's local north-east-down frame (a positive north value moves the air towards
+north; JSBSim's airspeed is ``|v_ground - wind|``: measured, tests/test_wind.py). It is
+written for every aircraft before every cycle, the scenario's wind at its altitude, its
+direction turned from the simulation frame into the local one (as the start headings are),
+horizontal there. The start is trimmed in that wind: ``run_ic`` resets the atmosphere wind
+to the initial condition's, so the IC carries it (``ic/vw-mag-fps`` its speed, then
+``ic/vw-dir-deg`` where the air moves *towards*, checked on ``ic/vw-north-fps`` /
+``ic/vw-east-fps`` after writing; setting them keeps the IC's ground velocity, so
+the ground velocity is then set to the air velocity plus the wind with ``ic/vn-fps`` /
+``ic/ve-fps``; ``ic/vt-kts`` is written with the IC wind at zero, as its setter mixes the
+wind's sign up in jsbsim 1.3.3).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import re
@@ -46,6 +61,7 @@ from acas_fdm.dynamics.base import (
 )
 from acas_fdm.geo import LocalFrame, enu_rotation
 from acas_fdm.units import FT, KT
+from acas_fdm.wind import WIND_EAST, WIND_NORTH, Wind
 
 if TYPE_CHECKING:
     from jsbsim import FGPropertyManager, FGPropertyNode
@@ -100,8 +116,13 @@ IC_ORDER = (
     "ic/psi-true-rad",
     "ic/gamma-rad",
 )
+# The atmosphere wind written every cycle, and the IC's wind (see the module docstring).
+P_WIND_NED = ("atmosphere/wind-north-fps", "atmosphere/wind-east-fps", "atmosphere/wind-down-fps")
+IC_WIND = ("ic/vw-dir-deg", "ic/vw-mag-fps", "ic/vn-fps", "ic/ve-fps")
 WRITTEN = (
     *IC_ORDER,
+    *P_WIND_NED,
+    *IC_WIND,
     "propulsion/set-running",
     "gear/gear-cmd-norm",
     "gear/gear-pos-norm",
@@ -347,6 +368,8 @@ class AircraftStart:
     heading_rad: float
     tas_mps: float
     vs_mps: float
+    # Wind at the start (north, east, down, ft/s; the air's velocity), trimmed in.
+    wind_ned_fps: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
 
 def _catalogue(fdm: Any) -> set[str]:
@@ -431,10 +454,30 @@ class JSBSimAircraft:
         s = self.start
         tas_kt = s.tas_mps / KT
         gamma = math.asin(max(-1.0, min(1.0, s.vs_mps / max(s.tas_mps, 1.0))))
+        wn, we, _ = s.wind_ned_fps
+        windy = wn != 0.0 or we != 0.0
+        if windy:
+            self._set("ic/vw-mag-fps", 0.0)  # the speed setter below in still air
         for prop, value in zip(
             IC_ORDER, (s.lat_rad, s.lon_rad, h_sl_ft, tas_kt, s.heading_rad, gamma), strict=True
         ):
             self._set(prop, value)
+        if windy:
+            # Speed first: the direction setter turns the IC's wind vector (none in calm).
+            # ic/vw-dir-deg is where the air moves *towards* (measured; checked here).
+            self._set("ic/vw-mag-fps", math.hypot(wn, we))
+            self._set("ic/vw-dir-deg", math.degrees(math.atan2(we, wn)) % 360.0)
+            got = (self.fdm["ic/vw-north-fps"], self.fdm["ic/vw-east-fps"])
+            if not (
+                math.isclose(got[0], wn, abs_tol=1e-6) and math.isclose(got[1], we, abs_tol=1e-6)
+            ):
+                raise DynamicsError(
+                    f"{self.where()}: JSBSim's IC wind came out {got} ft/s, not {(wn, we)}"
+                )
+            # Ground velocity = air velocity (the true airspeed along the heading) + wind.
+            air_h_fps = s.tas_mps / FPS * math.cos(gamma)
+            self._set("ic/vn-fps", air_h_fps * math.cos(s.heading_rad) + wn)
+            self._set("ic/ve-fps", air_h_fps * math.sin(s.heading_rad) + we)
         if not self.fdm.run_ic():
             raise DynamicsError(f"{self.where()}: JSBSim run_ic failed")
 
@@ -523,10 +566,25 @@ class JSBSimAircraft:
         hi = min(env.cas_max_mps / KT * vt / vc, env.mach_max * vt / mach)
         return lo, max(lo, hi)
 
-    def step(self, bank_rad: float, vs_mps: float, tas_mps: float, n_steps: int) -> F64:
-        """Write the setpoints, run ``n_steps`` model steps, return the raw state."""
+    def set_wind(self, wind_ned_fps: F64) -> None:
+        """The atmosphere wind (north, east, down, ft/s: the air's velocity) from now on."""
+        for prop, value in zip(P_WIND_NED, wind_ned_fps, strict=True):
+            self._set(prop, value)
+
+    def step(
+        self,
+        bank_rad: float,
+        vs_mps: float,
+        tas_mps: float,
+        n_steps: int,
+        wind_ned_fps: F64 | None = None,
+    ) -> F64:
+        """Write the setpoints (and the wind, if given), run ``n_steps`` model steps,
+        return the raw state."""
         if not self.autopilot:
             raise DynamicsError("setpoints need the autopilot: this aircraft has none")
+        if wind_ned_fps is not None:
+            self.set_wind(wind_ned_fps)
         lo, hi = self.tas_limits_kt()
         self._bank.set_double_value(float(bank_rad))
         env = self.envelope
@@ -566,6 +624,26 @@ def raw_to_state(raw: F64, frame: LocalFrame) -> FleetState:
     return FleetState(
         pos_m=pos, vel_mps=vel, bank_rad=raw[:, col["attitude/phi-rad"]].copy(), extra=extra
     )
+
+
+def wind_ned_fps(frame: LocalFrame, wind_en_mps: F64, lat_rad: F64, lon_rad: F64) -> F64:
+    """(N, 3) wind north, east, down [ft/s] in each aircraft's local frame from the wind
+    east, north [m/s] (N, 2) in the simulation frame: the same horizontal speed, its
+    direction turned by the meridian convergence (as :func:`true_heading_at` turns a
+    heading), no vertical component."""
+    n = wind_en_mps.shape[0]
+    v_frame = np.zeros((n, 3))
+    v_frame[:, :2] = wind_en_mps
+    v_ecef = v_frame @ frame.rot
+    out = np.zeros((n, 3))
+    for i in range(n):
+        local = enu_rotation(float(lat_rad[i]), float(lon_rad[i])) @ v_ecef[i]
+        horiz = math.hypot(local[0], local[1])
+        speed = math.hypot(wind_en_mps[i, 0], wind_en_mps[i, 1])
+        scale = speed / horiz if horiz > 0.0 else 0.0
+        out[i, 0] = local[1] * scale / FPS
+        out[i, 1] = local[0] * scale / FPS
+    return out
 
 
 def true_heading_at(frame: LocalFrame, heading_rad: float, lat_rad: float, lon_rad: float) -> float:
@@ -624,10 +702,24 @@ class LocalFleet:
         ]
         return self._stack([ac.reset() for ac in self.aircraft])
 
-    def step(self, bank_rad: F64, vs_mps: F64, tas_mps: F64, n_steps: int) -> F64:
+    def step(
+        self,
+        bank_rad: F64,
+        vs_mps: F64,
+        tas_mps: F64,
+        n_steps: int,
+        wind_ned_fps: F64 | None = None,
+    ) -> F64:
+        """Step every aircraft; ``wind_ned_fps`` (N, 3): the wind to fly in (None: as is)."""
         return self._stack(
             [
-                ac.step(float(bank_rad[i]), float(vs_mps[i]), float(tas_mps[i]), n_steps)
+                ac.step(
+                    float(bank_rad[i]),
+                    float(vs_mps[i]),
+                    float(tas_mps[i]),
+                    n_steps,
+                    None if wind_ned_fps is None else wind_ned_fps[i],
+                )
                 for i, ac in enumerate(self.aircraft)
             ]
         )
@@ -667,6 +759,8 @@ class JSBSimDynamics:
         self._pool: Any = None
         self._n = 0
         self._ready = False
+        self.wind: Wind | None = None
+        self._last_raw: F64 | None = None  # the last raw state (where the wind is taken)
         if workers > 1:
             # Started now, so the workers' interpreter start-up overlaps the caller's own.
             from acas_fdm.dynamics.jsbsim_workers import WorkerPool
@@ -677,6 +771,15 @@ class JSBSimDynamics:
         if len(initial) != len(envelopes):
             raise DynamicsError(f"{len(initial)} initial states but {len(envelopes)} envelopes")
         starts = starts_from(initial, self.frame)
+        if self.wind is not None and starts:
+            lat = np.array([s.lat_rad for s in starts])
+            lon = np.array([s.lon_rad for s in starts])
+            alt = np.array([s.pos_m[2] for s in initial], dtype=float)
+            w = wind_ned_fps(self.frame, self.wind.velocity_mps(alt), lat, lon)
+            starts = [
+                dataclasses.replace(s, wind_ned_fps=(float(w[i, 0]), float(w[i, 1]), 0.0))
+                for i, s in enumerate(starts)
+            ]
         self._ready = False
         self._n = len(starts)
         if self.workers == 1:
@@ -690,7 +793,31 @@ class JSBSimDynamics:
                 self._pool = WorkerPool(self.workers, self.rate_hz)
             raw = self._pool.reset(starts, envelopes)
         self._ready = True
-        return raw_to_state(raw, self.frame)
+        return self._state(raw)
+
+    def set_wind(self, wind: Wind | None) -> None:
+        """Fly in ``wind`` from the next :meth:`reset` on (None: JSBSim's still air, no wind
+        written, no wind keys in the state)."""
+        self.wind = wind
+
+    def _state(self, raw: F64) -> FleetState:
+        state = raw_to_state(raw, self.frame)
+        self._last_raw = raw
+        if self.wind is not None:
+            w = self.wind.velocity_mps(state.pos_m[:, 2])
+            state.extra[WIND_EAST] = w[:, 0].copy()
+            state.extra[WIND_NORTH] = w[:, 1].copy()
+        return state
+
+    def _wind_now(self) -> F64 | None:
+        """(N, 3) local wind [ft/s] at each aircraft's last position (None: no wind)."""
+        if self.wind is None or self._last_raw is None:
+            return None
+        raw, col = self._last_raw, RAW_INDEX
+        lat = raw[:, col["position/lat-geod-rad"]]
+        lon = raw[:, col["position/long-gc-rad"]]
+        alt = raw[:, col["position/geod-alt-ft"]] * FT
+        return wind_ned_fps(self.frame, self.wind.velocity_mps(alt), lat, lon)
 
     def step(self, setpoints: Setpoints, cycle_s: float) -> FleetState:
         if not self._ready:
@@ -701,13 +828,14 @@ class JSBSimDynamics:
         tas = np.asarray(setpoints.tas_mps, dtype=np.float64)
         if not bank.shape == vs.shape == tas.shape == (self._n,):
             raise DynamicsError(f"setpoints must be ({self._n},) arrays, got {bank.shape}")
+        wind = self._wind_now()
         if self._pool is not None:
-            raw = self._pool.step(bank, vs, tas, n_steps)
+            raw = self._pool.step(bank, vs, tas, n_steps, wind)
         elif self._local is not None:
-            raw = self._local.step(bank, vs, tas, n_steps)
+            raw = self._local.step(bank, vs, tas, n_steps, wind)
         else:
             raise DynamicsError("step() after close()")
-        return raw_to_state(raw, self.frame)
+        return self._state(raw)
 
     @property
     def worker_pids(self) -> list[int]:

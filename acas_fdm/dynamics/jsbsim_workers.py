@@ -100,7 +100,7 @@ def _await(conn: Connection, spin_s: float) -> None:
 
 
 def _serve(conn: Connection, rate_hz: float) -> None:
-    """Worker loop: ('reset', starts, envelopes) | ('step', b, v, t, n) | ('close',)."""
+    """Worker loop: ('reset', starts, envelopes) | ('step', b, v, t, n, wind) | ('close',)."""
     quiet_logger()  # imports jsbsim before the first request
     fleet = LocalFleet(rate_hz)
     try:
@@ -112,7 +112,7 @@ def _serve(conn: Connection, rate_hz: float) -> None:
                 if op == "reset":
                     conn.send(("ok", fleet.reset(msg[1], msg[2])))
                 elif op == "step":
-                    conn.send(("ok", fleet.step(msg[1], msg[2], msg[3], msg[4])))
+                    conn.send(("ok", fleet.step(msg[1], msg[2], msg[3], msg[4], msg[5])))
                 elif op == "close":
                     conn.send(("ok", None))
                     return
@@ -288,17 +288,33 @@ class WorkerPool:
             return None, shares
         return shares[0], shares[1:]
 
-    def step(self, bank_rad: F64, vs_mps: F64, tas_mps: F64, n_steps: int) -> F64:
+    def step(
+        self,
+        bank_rad: F64,
+        vs_mps: F64,
+        tas_mps: F64,
+        n_steps: int,
+        wind_ned_fps: F64 | None = None,
+    ) -> F64:
         local, remote = self._split(self._shares)
+        w = wind_ned_fps
         requests = [
-            ("step", bank_rad[sh.index], vs_mps[sh.index], tas_mps[sh.index], n_steps)
+            (
+                "step",
+                bank_rad[sh.index],
+                vs_mps[sh.index],
+                tas_mps[sh.index],
+                n_steps,
+                None if w is None else w[sh.index],
+            )
             for sh in remote
         ]
 
         def local_step() -> F64:
             assert self._local is not None and local is not None
             i = local.index
-            return self._local.step(bank_rad[i], vs_mps[i], tas_mps[i], n_steps)
+            wi = None if w is None else w[i]
+            return self._local.step(bank_rad[i], vs_mps[i], tas_mps[i], n_steps, wi)
 
         return self._run(local_step, requests)
 

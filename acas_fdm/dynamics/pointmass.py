@@ -11,6 +11,11 @@ a bank angle. Within a cycle, integrated in fixed sub-steps:
   below, so this is a backstop).
 ``tas_mps`` is taken as the horizontal speed (the difference at airliner climb rates
 is below 0.3 %).
+
+In wind (:meth:`PointMassDynamics.set_wind`) the point moves with the air mass: heading,
+speed and turn rate are relative to the air, and each sub-step adds the wind at its
+mid-point altitude to the position, so the ground velocity is the air velocity plus the
+wind. The state then reports the wind at each aircraft in ``extra`` (its air data).
 """
 
 from __future__ import annotations
@@ -20,6 +25,7 @@ from numpy.typing import NDArray
 
 from acas_fdm.dynamics.base import Envelope, FleetState, InitialState, Setpoints
 from acas_fdm.units import G0
+from acas_fdm.wind import WIND_EAST, WIND_NORTH, Wind
 
 F64 = NDArray[np.float64]
 
@@ -33,6 +39,11 @@ class PointMassDynamics:
         self.vz = np.zeros(0)
         self.bank = np.zeros(0)
         self.ceiling = np.zeros(0)
+        self.wind: Wind | None = None
+
+    def set_wind(self, wind: Wind | None) -> None:
+        """Fly in ``wind`` from now on (None: still air, no wind keys in the state)."""
+        self.wind = wind
 
     def reset(self, initial: list[InitialState], envelopes: list[Envelope]) -> FleetState:
         self.pos = np.array([s.pos_m for s in initial], dtype=float).reshape(-1, 3)
@@ -87,6 +98,8 @@ class PointMassDynamics:
         inc[1:, :2] *= dt
         np.add(traj[:-1, 2], vz, out=inc[1:, 2])
         inc[1:, 2] *= half_dt
+        if self.wind is not None:
+            self._drift(inc[1:], dt)
         self.pos = np.add.accumulate(inc, axis=0)[-1].T.copy()
         self.heading = heading[-1].copy()
         self.bank, self.speed, self.vz = traj[-1].copy()
@@ -95,6 +108,20 @@ class PointMassDynamics:
             self.pos[:, 2] = np.where(above, self.ceiling, self.pos[:, 2])
             self.vz = np.where(above, np.minimum(self.vz, 0.0), self.vz)
         return self.state()
+
+    def _drift(self, inc: F64, dt: float) -> None:
+        """Add the air mass's motion to the sub-step increments ``inc`` (n_sub, 3, N)."""
+        assert self.wind is not None
+        if self.wind.uniform:
+            w = self.wind.velocity_mps(self.pos[:, 2])  # (N, 2)
+            inc[:, 0] += w[:, 0] * dt
+            inc[:, 1] += w[:, 1] * dt
+            return
+        # The wind at each sub-step's mid-point altitude.
+        z_mid = self.pos[:, 2] + np.cumsum(inc[:, 2], axis=0) - 0.5 * inc[:, 2]
+        w = self.wind.velocity_mps(z_mid.ravel()).reshape(*z_mid.shape, 2)
+        inc[:, 0] += w[..., 0] * dt
+        inc[:, 1] += w[..., 1] * dt
 
     def _headings(self, turn_dt: F64) -> F64:
         """Headings at the start of every sub-step and at the end, ``h[k + 1] =
@@ -123,11 +150,14 @@ class PointMassDynamics:
         vel = np.stack(
             [self.speed * np.sin(self.heading), self.speed * np.cos(self.heading), self.vz], axis=-1
         )
+        extra = {"load_factor": 1.0 / np.cos(self.bank)}
+        if self.wind is not None:
+            w = self.wind.velocity_mps(self.pos[:, 2])
+            vel[:, :2] += w
+            extra[WIND_EAST] = w[:, 0].copy()
+            extra[WIND_NORTH] = w[:, 1].copy()
         return FleetState(
-            pos_m=self.pos.copy(),
-            vel_mps=vel,
-            bank_rad=self.bank.copy(),
-            extra={"load_factor": 1.0 / np.cos(self.bank)},
+            pos_m=self.pos.copy(), vel_mps=vel, bank_rad=self.bank.copy(), extra=extra
         )
 
     def close(self) -> None:

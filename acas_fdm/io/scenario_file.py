@@ -22,6 +22,8 @@ what was expected; an altitude above the type's ceiling (``ceiling_ft`` of its
     [generator]              # instead of [[aircraft]]: kind = "polygon", n, radius_nm, ...
     [surveillance]           # optional (SURVEILLANCE_KEYS): nacp, nacv, latency_s, ...; each
                              # [[aircraft]] may carry its own surveillance table
+    [wind]                   # optional: from_deg, speed_kt (uniform), or
+                             # layers = [{ alt_ft, from_deg, speed_kt }, ...] (by altitude)
 """
 
 from __future__ import annotations
@@ -50,6 +52,7 @@ from acas_fdm.scenario import (
 from acas_fdm.surveillance import OwnSource, SurveillanceConfig
 from acas_fdm.tomlfile import read_toml
 from acas_fdm.units import DEG, FPM, FT, KT, NM
+from acas_fdm.wind import Wind, WindLayer
 
 E = TypeVar("E", bound=Enum)
 
@@ -165,7 +168,11 @@ TOP_KEYS = (
     "aircraft",
     "generator",
     "output",
+    "wind",
 )
+WIND_KEYS = ("from_deg", "speed_kt", "layers")
+WIND_LAYER_KEYS = ("alt_ft", "from_deg", "speed_kt")
+WIND_SPEED_MAX_KT = 300.0
 OUTPUT_KEYS = ("trajectory_every_s", "format")
 REFERENCE_KEYS = ("lat_deg", "lon_deg")
 AIRCRAFT_KEYS = (
@@ -407,6 +414,7 @@ def parse_scenario(data: Mapping[str, Any], source: Path, name_default: str) -> 
     if "surveillance" in data:
         surveillance_raw = _surveillance_values(top.sub("surveillance"), {})
         surveillance = _surveillance_config(top.sub("surveillance"), surveillance_raw)
+    wind = _parse_wind(top.sub("wind")) if "wind" in data else None
 
     has_aircraft, has_generator = "aircraft" in data, "generator" in data
     if has_aircraft == has_generator:
@@ -448,7 +456,54 @@ def parse_scenario(data: Mapping[str, Any], source: Path, name_default: str) -> 
         notes=generated.notes if has_generator else notes,
         surveillance=surveillance,
         output=output,
+        wind=wind,
     )
+
+
+def _parse_wind(t: _Table) -> Wind:
+    """``[wind]``: uniform (``from_deg``, ``speed_kt``) or ``layers`` by altitude (strictly
+    increasing ``alt_ft``; the wind vector is interpolated between them, constant beyond)."""
+    t.check_keys(WIND_KEYS)
+    direction = _Range(0.0, 360.0)
+    speed = _Range(0.0, WIND_SPEED_MAX_KT)
+    if "layers" in t.data:
+        for key in ("from_deg", "speed_kt"):
+            if key in t.data:
+                raise t.error(key, "expected either from_deg and speed_kt, or layers, not both")
+        raw = t.array("layers")
+        if not raw:
+            raise t.error("layers", "empty array; expected [{ alt_ft, from_deg, speed_kt }, ...]")
+        layers: list[WindLayer] = []
+        for i in range(len(raw)):
+            lt = t.sub("layers", i)
+            lt.check_keys(WIND_LAYER_KEYS)
+            alt_ft = lt.number("alt_ft", ok=ALT_FT, unit="ft")
+            if layers and alt_ft * FT <= layers[-1].alt_m:
+                prev_ft = layers[-1].alt_m / FT
+                raise lt.error("alt_ft", f"expected above the layer before ({prev_ft:g} ft)")
+            layers.append(
+                WindLayer(
+                    alt_m=alt_ft * FT,
+                    from_rad=lt.number("from_deg", ok=direction, unit="deg") * DEG,
+                    speed_mps=lt.number("speed_kt", ok=speed, unit="kt") * KT,
+                )
+            )
+        return Wind(layers=tuple(layers), uniform=False)
+    speed_kt = t.number("speed_kt", ok=speed, unit="kt")
+    from_deg = t.number("from_deg", 0.0 if speed_kt == 0.0 else None, ok=direction, unit="deg")
+    return Wind.constant(from_deg * DEG, speed_kt * KT)
+
+
+def _wind_to_dict(wind: Wind) -> dict[str, Any]:
+    if wind.uniform:
+        (layer,) = wind.layers
+        return {"from_deg": layer.from_rad / DEG, "speed_kt": layer.speed_mps / KT}
+    return {
+        "layers": [
+            {"alt_ft": x.alt_m / FT, "from_deg": x.from_rad / DEG, "speed_kt": x.speed_mps / KT}
+            for x in wind.layers
+        ]
+    }
 
 
 def _parse_output(t: _Table, cycle_s: float) -> OutputOptions:
@@ -1073,6 +1128,8 @@ def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
     }
     if not output:
         del doc["output"]
+    if scenario.wind is not None:
+        doc["wind"] = _wind_to_dict(scenario.wind)
     return doc
 
 

@@ -37,16 +37,11 @@ def attractive_force(
     leg_start_m: F64 | None = None,
 ) -> F64:
     """(N, 3) attractive acceleration. ``target_m`` (N, 3) is the next waypoint (its
-    altitude is the target altitude even when ``has_target`` is False)."""
-    to_wp = target_m[..., :2] - pos_m[..., :2]
-    dist = _norm2(to_wp)
+    altitude is the target altitude even when ``has_target`` is False). ``speed_mps`` is
+    the ground speed wanted along the course (in wind, :func:`acas_fdm.wind.plan_over_ground`
+    makes it the one that flies the planned true airspeed)."""
     vh = vel_mps[..., :2]
-    vh_norm = _norm2(vh)
-    track = np.where(vh_norm > 1e-6, vh / np.where(vh_norm > 1e-6, vh_norm, 1.0), 0.0)
-    towards = np.where(dist > 1e-6, to_wp / np.where(dist > 1e-6, dist, 1.0), track)
-    if params.attraction is Attraction.LEG and leg_start_m is not None:
-        towards = _leg_direction(pos_m[..., :2], leg_start_m, target_m[..., :2], towards, params)
-    direction = np.where(has_target[..., None], towards, track)
+    direction = attraction_direction(pos_m, vel_mps, target_m, has_target, params, leg_start_m)
     v_des = direction * speed_mps[..., None]
     a_h = (v_des - vh) / params.att_time_constant_s
     vz_des = desired_vertical_speed(target_m[..., 2] - pos_m[..., 2], planned_vs_mps, params)
@@ -56,6 +51,28 @@ def attractive_force(
     norm = np.sqrt(ax * ax + ay * ay + az * az)[..., None]  # |a|
     cap = params.att_accel_max_mps2
     return np.where(norm > cap, a * (cap / np.where(norm > 0.0, norm, 1.0)), a)
+
+
+def attraction_direction(
+    pos_m: F64,
+    vel_mps: F64,
+    target_m: F64,
+    has_target: B,
+    params: LogicParams,
+    leg_start_m: F64 | None = None,
+) -> F64:
+    """(N, 2) unit ground course the attraction pulls along: towards the next waypoint
+    (along the leg, with an intercept, for ``Attraction.LEG``), the current track once
+    the route is flown."""
+    to_wp = target_m[..., :2] - pos_m[..., :2]
+    dist = _norm2(to_wp)
+    vh = vel_mps[..., :2]
+    vh_norm = _norm2(vh)
+    track = np.where(vh_norm > 1e-6, vh / np.where(vh_norm > 1e-6, vh_norm, 1.0), 0.0)
+    towards = np.where(dist > 1e-6, to_wp / np.where(dist > 1e-6, dist, 1.0), track)
+    if params.attraction is Attraction.LEG and leg_start_m is not None:
+        towards = _leg_direction(pos_m[..., :2], leg_start_m, target_m[..., :2], towards, params)
+    return np.where(has_target[..., None], towards, track)
 
 
 def _norm2(v: F64) -> F64:
