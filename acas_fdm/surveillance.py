@@ -21,7 +21,7 @@ per logic cycle, into a :class:`Picture`::
   source, so the errors of a broadcast are the transmitter's: every receiver sees the same
   error in the same message.
 - *receiver* (aircraft i, its link and tracker): ``latency_s``, ``drop_probability``,
-  ``range_m``, ``coast_s``, ``warmup_s``, ``track_accel_sigma_mps2``.
+  ``range_m``, ``coast_s``, ``warmup_s``, ``track_accel_psd_m2ps3``.
 - *own navigation* (aircraft i's estimate of itself, the diagonal of the picture):
   ``own_source`` and ``own_*_sigma_*``.
 
@@ -84,7 +84,11 @@ measurement accuracy differs per transmitter: the filter computes the right gain
 interval and each NACp/NACv, where an alpha-beta tracker's fixed gains assume a fixed rate
 and one accuracy. ADS-B measures velocity as well as position, so the measurement is the
 full state (H = I); R is the transmitter's declared sigmas (as a receiver reads them from
-the NAC fields); the process noise is white acceleration with ``track_accel_sigma_mps2``.
+the NAC fields); the process noise is a continuous white acceleration of power spectral
+density ``track_accel_psd_m2ps3`` (Bar-Shalom's CWNA model). The filter takes the errors as
+white: time-correlated errors (``correlation_s``) are followed, not averaged away, only as
+far as that noise lets the positions pull the track; velocities far more accurate than
+positions (NACv 4 beside NACp 7) make the track lean on the integrated velocity.
 Each message is filtered at its time of applicability (latency is compensated by
 extrapolation) and the picture is the track extrapolated to the cycle's time along its
 velocity, over latency and drops alike. A track with no message received for longer than
@@ -147,7 +151,7 @@ QUANTISATION_SIGMA_M = ALTITUDE_QUANTUM_M / math.sqrt(12.0)  # 2.2 m
 DEFAULT_UPDATE_S = 1.0
 DEFAULT_COAST_S = 10.0
 DEFAULT_WARMUP_S = 60.0
-DEFAULT_TRACK_ACCEL_SIGMA_MPS2 = 1.0
+DEFAULT_TRACK_ACCEL_PSD_M2PS3 = 1.0
 
 
 class OwnSource(Enum):
@@ -194,7 +198,7 @@ class SurveillanceConfig:
     range_m: float = math.inf
     coast_s: float = DEFAULT_COAST_S
     warmup_s: float = DEFAULT_WARMUP_S
-    track_accel_sigma_mps2: float = DEFAULT_TRACK_ACCEL_SIGMA_MPS2
+    track_accel_psd_m2ps3: float = DEFAULT_TRACK_ACCEL_PSD_M2PS3
     # own navigation
     own_source: OwnSource = OwnSource.INDEPENDENT
     own_position_sigma_m: float = 0.0
@@ -220,7 +224,7 @@ class SurveillanceConfig:
             "latency_s",
             "coast_s",
             "warmup_s",
-            "track_accel_sigma_mps2",
+            "track_accel_psd_m2ps3",
             "own_position_sigma_m",
             "own_velocity_sigma_mps",
             "own_altitude_sigma_m",
@@ -461,7 +465,7 @@ class Surveillance:
         self.limited_range = bool(np.isfinite(self.range_m).any())
         self.coast_s = np.array([c.coast_s for c in cfg], dtype=float)
         self.warmup_s = np.array([c.warmup_s for c in cfg], dtype=float)
-        self.q = np.array([c.track_accel_sigma_mps2 for c in cfg], dtype=float) ** 2
+        self.q = np.array([c.track_accel_psd_m2ps3 for c in cfg], dtype=float)
         tx = np.array([c.exact_transmitter(cycle_s) for c in cfg], dtype=bool)
         rx = np.array([c.exact_receiver for c in cfg], dtype=bool)
         self.exact_pair: B = rx[:, None] & tx[None, :]
@@ -627,13 +631,15 @@ class Surveillance:
         q = self.q[:, None, None]
         x, v = tr.pos, tr.vel
         a, b, c = tr.ppp, tr.ppv, tr.pvv
-        # predict (white acceleration, piecewise constant over dt)
+        # predict: continuous white-noise acceleration of spectral density q (a full-rank
+        # process noise: a piecewise-constant one would let exact velocity measurements pin
+        # the position and the filter would stop listening to positions)
         with np.errstate(invalid="ignore"):
             xp = x + v * dt
         dt2 = dt * dt
-        a = a + 2.0 * dt * b + dt2 * c + q * dt2 * dt2 / 4.0
-        b = b + dt * c + q * dt2 * dt / 2.0
-        c = c + q * dt2
+        a = a + 2.0 * dt * b + dt2 * c + q * dt2 * dt / 3.0
+        b = b + dt * c + q * dt2 / 2.0
+        c = c + q * dt
         # update, measurement = full state, R = diag(rp, rv) per axis
         s00, s01, s11 = a + rp, b, c + rv
         det = s00 * s11 - s01 * s01

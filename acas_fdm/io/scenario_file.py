@@ -564,7 +564,7 @@ SURVEILLANCE_NUMBERS: dict[str, tuple[str, float, _Range, str]] = {
     "range_nm": ("range_m", NM, POSITIVE, "NM"),
     "coast_s": ("coast_s", 1.0, _Range(0.0, 600.0), "s"),
     "warmup_s": ("warmup_s", 1.0, _Range(0.0, 3600.0), "s"),
-    "track_accel_sigma_mps2": ("track_accel_sigma_mps2", 1.0, NON_NEGATIVE, "m/s^2"),
+    "track_accel_psd_m2ps3": ("track_accel_psd_m2ps3", 1.0, NON_NEGATIVE, "m^2/s^3"),
     "own_position_sigma_m": ("own_position_sigma_m", 1.0, NON_NEGATIVE, "m"),
     "own_velocity_sigma_mps": ("own_velocity_sigma_mps", 1.0, NON_NEGATIVE, "m/s"),
     "own_altitude_sigma_m": ("own_altitude_sigma_m", 1.0, NON_NEGATIVE, "m"),
