@@ -12,6 +12,10 @@ per logic cycle, into a :class:`Picture`::
         pic.pos_m[i, j]   # receiver i's estimate of aircraft j at t (diagonal: own estimate)
         pic.valid[i, j]   # i holds a live track of j
 
+    batch = Surveillance.batch(configs_per_scenario, n, seeds, cycle_s=cycle_s)  # as run_batch
+    pics = batch.step(t, pos_m, vel_mps)  # (B, N, 3) in; pics.pos_m (B, N, N, 3) ...
+    batch.keep(rows)                      # the scenarios still flying
+
 **Whose property is what** (one config per aircraft holds both roles; an aircraft's
 ``surveillance`` override changes both of its roles):
 
@@ -113,9 +117,10 @@ errors or drops (with numpy Generators that would take one generator per pair).
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
-from dataclasses import dataclass, field
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from enum import Enum
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -304,7 +309,8 @@ class SurveillanceConfig:
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Picture:
-    """What every aircraft believes at one time (SI, simulation frame).
+    """What every aircraft believes at one time (SI, simulation frame); shapes below are of
+    one scenario, a batch's have a leading scenario axis (B, ...).
 
     ``pos_m[i, j]``, ``vel_mps[i, j]``: receiver i's estimate of aircraft j, extrapolated to
     the time of the call; the diagonal is each aircraft's own estimate (``own_pos_m``).
@@ -321,13 +327,25 @@ class Picture:
     valid: B  # (N, N)
     age_s: F64  # (N, N)
 
+    def scenario(self, b: int) -> Picture:
+        """Scenario ``b``'s picture, out of a batch's."""
+        return Picture(
+            time_s=self.time_s,
+            own_pos_m=self.own_pos_m[b],
+            own_vel_mps=self.own_vel_mps[b],
+            pos_m=self.pos_m[b],
+            vel_mps=self.vel_mps[b],
+            valid=self.valid[b],
+            age_s=self.age_s[b],
+        )
+
     def relative_pos_m(self) -> F64:
-        """(N, N, 3): ``[i, j]`` = j's position relative to i, as i sees both."""
-        return self.pos_m - self.own_pos_m[:, None, :]
+        """(..., N, N, 3): ``[i, j]`` = j's position relative to i, as i sees both."""
+        return self.pos_m - self.own_pos_m[..., :, None, :]
 
     def relative_vel_mps(self) -> F64:
-        """(N, N, 3): ``[i, j]`` = j's velocity relative to i, as i sees both."""
-        return self.vel_mps - self.own_vel_mps[:, None, :]
+        """(..., N, N, 3): ``[i, j]`` = j's velocity relative to i, as i sees both."""
+        return self.vel_mps - self.own_vel_mps[..., :, None, :]
 
 
 # ---------------------------------------------------------------------------------------
@@ -336,6 +354,7 @@ class Picture:
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 _M1 = np.uint64(0xBF58476D1CE4E5B9)
 _M2 = np.uint64(0x94D049BB133111EB)
+U64 = NDArray[np.uint64]
 
 ROLE_PHASE = 1
 ROLE_BROADCAST = 2
@@ -344,7 +363,7 @@ ROLE_OWN = 4
 ROLE_OWN_BROADCAST = 5
 
 
-def _mix(x: NDArray[np.uint64]) -> NDArray[np.uint64]:
+def _mix(x: U64) -> U64:
     """splitmix64's step and finaliser (uint64 wrap-around is intended)."""
     x = x + _GOLDEN
     x = (x ^ (x >> np.uint64(30))) * _M1
@@ -352,64 +371,64 @@ def _mix(x: NDArray[np.uint64]) -> NDArray[np.uint64]:
     return x ^ (x >> np.uint64(31))
 
 
-def _hash(seed: int, role: int, *keys: ArrayLike) -> NDArray[np.uint64]:
+def _prefix(seed: ArrayLike, role: int) -> U64:
+    """The hash of (seed, role): seeds may be an array (one per scenario of a batch)."""
     with np.errstate(over="ignore"):
-        h = _mix(np.atleast_1d(np.asarray(seed & 0xFFFFFFFFFFFFFFFF, dtype=np.uint64)))
-        h = _mix(h ^ np.uint64(role))
+        h = _mix(np.atleast_1d(np.asarray(seed, dtype=np.uint64)))
+        return _mix(h ^ np.uint64(role))
+
+
+def _hash(prefix: U64, *keys: ArrayLike) -> U64:
+    with np.errstate(over="ignore"):
+        h = prefix
         for k in keys:
             h = _mix(h ^ np.asarray(k, dtype=np.int64).astype(np.uint64))
         return h
 
 
-def _to_unit(h: NDArray[np.uint64]) -> F64:
+def _to_unit(h: U64) -> F64:
     return ((h >> np.uint64(11)).astype(np.float64) + 0.5) * (1.0 / 9007199254740992.0)
-
-
-def uniform(seed: int, role: int, *keys: ArrayLike) -> F64:
-    """Uniform in (0, 1), one per element of the broadcast keys, deterministic."""
-    return _to_unit(_hash(seed, role, *keys))
 
 
 _COMPONENTS = np.arange(1, 7, dtype=np.uint64)
 
 
-def normals6(seed: int, role: int, *keys: ArrayLike) -> F64:
-    """Six independent standard normals per element of the keys: shape (..., 6) (Box-Muller
-    on pairs of uniforms hashed from the keys and the component number)."""
-    base = _hash(seed, role, *keys)[..., None]
+def _normals6(h: U64) -> F64:
     with np.errstate(over="ignore"):
-        u = _to_unit(_mix(base ^ _COMPONENTS))  # (..., 6)
+        u = _to_unit(_mix(h[..., None] ^ _COMPONENTS))  # (..., 6)
     u1, u2 = u[..., 0::2], u[..., 1::2]
     r = np.sqrt(-2.0 * np.log(u1))
     angle = 2.0 * np.pi * u2
     return np.concatenate([r * np.cos(angle), r * np.sin(angle)], axis=-1)
 
 
+def uniform(seed: int, role: int, *keys: ArrayLike) -> F64:
+    """Uniform in (0, 1), one per element of the broadcast keys, deterministic."""
+    return _to_unit(_hash(_prefix(seed, role), *keys))
+
+
+def normals6(seed: int, role: int, *keys: ArrayLike) -> F64:
+    """Six independent standard normals per element of the keys: shape (..., 6) (Box-Muller
+    on pairs of uniforms hashed from the keys and the component number)."""
+    return _normals6(_hash(_prefix(seed, role), *keys))
+
+
 # ---------------------------------------------------------------------------------------
-# The surveillance model
+# The surveillance model. Inside, every array has a leading batch axis (scenarios flown
+# together, as acas_fdm.simulation.run_batch does); one scenario is a batch of one.
 
 
 @dataclass(slots=True)
 class _Slot:
     """At most one message per transmitter, generated in one pass; pending deliveries."""
 
-    time_s: F64  # (N,) time of applicability per transmitter
-    z: F64  # (N, 6) measured position and velocity
-    deliver_s: F64  # (N, N) [i, j]: when receiver i gets j's message
-    pending: B  # (N, N) [i, j]: to be delivered to i (heard, not dropped, not yet delivered)
+    time_s: F64  # (B, N) time of applicability per transmitter
+    z: F64  # (B, N, 6) measured position and velocity
+    deliver_s: F64  # (B, N, N) [b, i, j]: when receiver i gets j's message
+    pending: B  # (B, N, N): to be delivered to i (heard, not dropped, not yet delivered)
 
-
-@dataclass(slots=True)
-class _Tracks:
-    pos: F64  # (N, N, 3) at time_s
-    vel: F64  # (N, N, 3)
-    ppp: F64  # (N, N, 3) covariance per axis: position-position
-    ppv: F64  # (N, N, 3) position-velocity
-    pvv: F64  # (N, N, 3) velocity-velocity
-    time_s: F64  # (N, N) time of applicability of the state
-    received_s: F64  # (N, N) when the last message was received
-    has: B  # (N, N)
-    slots: list[_Slot] = field(default_factory=list)
+    def rows(self, rows: NDArray[np.intp]) -> _Slot:
+        return _Slot(self.time_s[rows], self.z[rows], self.deliver_s[rows], self.pending[rows])
 
 
 def _per_aircraft(
@@ -425,6 +444,49 @@ def _per_aircraft(
     return out
 
 
+Configs = SurveillanceConfig | Sequence[SurveillanceConfig] | None
+
+# Per-aircraft arrays (B, N, ...) and per-scenario arrays (B, ...) that keep() subsets.
+_ROWS = (
+    "sigma",
+    "own_sigma",
+    "own_from_broadcast",
+    "correlation_s",
+    "update_s",
+    "latency_s",
+    "drop_probability",
+    "range_m",
+    "coast_s",
+    "warmup_s",
+    "q",
+    "exact_pair",
+    "exact_own",
+    "phase_s",
+    "seeds",
+    "_p_broadcast",
+    "_p_drop",
+    "_p_own",
+    "_p_own_broadcast",
+    "_t_prev",
+    "_p_prev",
+    "_v_prev",
+    "_next_s",
+    "_count",
+    "_tx_u",
+    "_tx_t",
+    "_own_u",
+    "_own_t",
+    "_trk_pos",
+    "_trk_vel",
+    "_trk_ppp",
+    "_trk_ppv",
+    "_trk_pvv",
+    "_trk_time_s",
+    "_trk_received_s",
+    "_trk_has",
+)
+
+
 class Surveillance:
     """Every receiver's tracks of every transmitter, and every aircraft's own estimate.
 
@@ -432,128 +494,171 @@ class Surveillance:
     aircraft; ``seed``: the scenario's; ``cycle_s``: the logic cycle, which decides whether
     ``update_s`` is fast enough for the exact path
     (:meth:`SurveillanceConfig.exact_transmitter`). Call :meth:`step` once per cycle with
-    increasing times (the cycle need not be regular).
+    increasing times (the cycle need not be regular). :meth:`batch` flies several scenarios
+    of n aircraft at once (true states (B, N, 3), pictures with a leading B axis), each with
+    exactly the numbers it would get alone; :meth:`keep` drops finished ones.
     """
 
-    def __init__(
+    def __init__(self, configs: Configs, n: int, seed: int, *, cycle_s: float) -> None:
+        self._setup([_per_aircraft(configs, n)], n, [seed], cycle_s, batched=False)
+
+    @classmethod
+    def batch(
+        cls, configs: Sequence[Configs], n: int, seeds: Sequence[int], *, cycle_s: float
+    ) -> Surveillance:
+        """Scenarios b = 0..B-1 of n aircraft each, ``configs[b]`` and ``seeds[b]``."""
+        if len(configs) != len(seeds):
+            raise ValueError(f"expected one seed per scenario, got {len(seeds)}/{len(configs)}")
+        obj = cls.__new__(cls)
+        obj._setup([_per_aircraft(c, n) for c in configs], n, seeds, cycle_s, batched=True)
+        return obj
+
+    def _setup(
         self,
-        configs: SurveillanceConfig | Sequence[SurveillanceConfig] | None,
+        cfg: list[tuple[SurveillanceConfig, ...]],
         n: int,
-        seed: int,
-        *,
+        seeds: Sequence[int],
         cycle_s: float,
+        *,
+        batched: bool,
     ) -> None:
-        cfg = _per_aircraft(configs, n)
-        self.configs = cfg
         self.n = n
-        self.seed = int(seed)
+        self.batched = batched
         self.cycle_s = cycle_s
+        self.configs = tuple(cfg)
+        nb = len(cfg)
         idx = np.arange(n)
         self._idx = idx
-        self.sigma = np.array([c.broadcast_sigmas for c in cfg], dtype=float).reshape(n, 6)
-        own = np.array([c.own_sigmas for c in cfg], dtype=float).reshape(n, 4)
+
+        def per(get: Callable[[SurveillanceConfig], object], dtype: type = float) -> NDArray[Any]:
+            return np.array([[get(c) for c in row] for row in cfg], dtype=dtype).reshape(nb, n)
+
+        self.sigma = np.array([[c.broadcast_sigmas for c in row] for row in cfg], dtype=float)
+        self.sigma = self.sigma.reshape(nb, n, 6)
+        own = np.array([[c.own_sigmas for c in row] for row in cfg], dtype=float)
         # (east, north, up, v_east, v_north, v_up)
-        self.own_sigma = own[:, [0, 0, 2, 1, 1, 3]]
-        self.own_from_broadcast = np.array(
-            [c.own_source is OwnSource.BROADCAST for c in cfg], dtype=bool
-        )
-        self.correlation_s = np.array([c.correlation_s for c in cfg], dtype=float)
-        self.update_s = np.array([c.update_s for c in cfg], dtype=float)
-        self.latency_s = np.array([c.latency_s for c in cfg], dtype=float)
-        self.drop_probability = np.array([c.drop_probability for c in cfg], dtype=float)
-        self.range_m = np.array([c.range_m for c in cfg], dtype=float)
-        self.limited_range = bool(np.isfinite(self.range_m).any())
-        self.coast_s = np.array([c.coast_s for c in cfg], dtype=float)
-        self.warmup_s = np.array([c.warmup_s for c in cfg], dtype=float)
-        self.q = np.array([c.track_accel_psd_m2ps3 for c in cfg], dtype=float)
-        tx = np.array([c.exact_transmitter(cycle_s) for c in cfg], dtype=bool)
-        rx = np.array([c.exact_receiver for c in cfg], dtype=bool)
-        self.exact_pair: B = rx[:, None] & tx[None, :]
-        self.exact_own: B = np.array([c.exact_own for c in cfg], dtype=bool)
+        self.own_sigma = own.reshape(nb, n, 4)[..., [0, 0, 2, 1, 1, 3]]
+        self.own_from_broadcast = per(lambda c: c.own_source is OwnSource.BROADCAST, bool)
+        self.correlation_s = per(lambda c: c.correlation_s)
+        self.update_s = per(lambda c: c.update_s)
+        self.latency_s = per(lambda c: c.latency_s)
+        self.drop_probability = per(lambda c: c.drop_probability)
+        self.range_m = per(lambda c: c.range_m)
+        self.coast_s = per(lambda c: c.coast_s)
+        self.warmup_s = per(lambda c: c.warmup_s)
+        self.q = per(lambda c: c.track_accel_psd_m2ps3)
+        tx = per(lambda c: c.exact_transmitter(cycle_s), bool)
+        rx = per(lambda c: c.exact_receiver, bool)
+        self.exact_pair = rx[:, :, None] & tx[:, None, :]  # (B, N, N)
+        self.exact_own = per(lambda c: c.exact_own, bool)
         self.perfect = bool(self.exact_pair.all() and self.exact_own.all())
-        self.phase_s = self.update_s * uniform(self.seed, ROLE_PHASE, idx)  # [0, update_s)
-        # State, set on the first step.
-        self._prev: tuple[float, F64, F64] | None = None
-        self._next_s = np.zeros(n)
-        self._count = np.zeros(n, dtype=np.int64)  # messages generated per transmitter
-        self._tx_u = np.zeros((n, 6))  # unit-variance Gauss-Markov state per transmitter
-        self._tx_t = np.full(n, np.nan)  # its time (NaN: not drawn yet)
-        self._own_u = np.zeros((n, 6))
-        self._own_t = np.full(n, np.nan)
-        self._steps = 0
-        nan3 = np.full((n, n, 3), np.nan)
-        self._tracks = _Tracks(
-            pos=nan3.copy(),
-            vel=nan3.copy(),
-            ppp=np.zeros((n, n, 3)),
-            ppv=np.zeros((n, n, 3)),
-            pvv=np.zeros((n, n, 3)),
-            time_s=np.full((n, n), np.nan),
-            received_s=np.full((n, n), -np.inf),
-            has=np.zeros((n, n), dtype=bool),
-        )
+        self.seeds = np.array(seeds, dtype=np.uint64).reshape(nb)
+        self.phase_s = self.update_s * _to_unit(
+            _hash(_prefix(self.seeds, ROLE_PHASE)[:, None], idx[None, :])
+        )  # [0, update_s)
+        self._p_broadcast = _prefix(self.seeds, ROLE_BROADCAST)
+        self._p_drop = _prefix(self.seeds, ROLE_DROP)
+        self._p_own = _prefix(self.seeds, ROLE_OWN)
+        self._p_own_broadcast = _prefix(self.seeds, ROLE_OWN_BROADCAST)
+        # State: set on the first step.
+        self._started = False
+        self._t_last = -math.inf
         self._t0 = math.nan
+        self._steps = 0
+        self._t_prev = np.zeros(nb)
+        self._p_prev = np.zeros((nb, n, 3))
+        self._v_prev = np.zeros((nb, n, 3))
+        self._next_s = np.zeros((nb, n))
+        self._count = np.zeros((nb, n), dtype=np.int64)  # messages generated per transmitter
+        self._tx_u = np.zeros((nb, n, 6))  # unit-variance Gauss-Markov state per transmitter
+        self._tx_t = np.full((nb, n), np.nan)  # its time (NaN: not drawn yet)
+        self._own_u = np.zeros((nb, n, 6))
+        self._own_t = np.full((nb, n), np.nan)
+        self._trk_pos = np.full((nb, n, n, 3), np.nan)  # state at _trk_time_s
+        self._trk_vel = np.full((nb, n, n, 3), np.nan)
+        self._trk_ppp = np.zeros((nb, n, n, 3))  # covariance per axis: position-position,
+        self._trk_ppv = np.zeros((nb, n, n, 3))  # position-velocity,
+        self._trk_pvv = np.zeros((nb, n, n, 3))  # velocity-velocity
+        self._trk_time_s = np.full((nb, n, n), np.nan)  # time of applicability of the state
+        self._trk_received_s = np.full((nb, n, n), -np.inf)  # last reception
+        self._trk_has = np.zeros((nb, n, n), dtype=bool)
+        self._slots: list[_Slot] = []
+        self.limited_range = bool(np.isfinite(self.range_m).any())
+
+    def keep(self, rows: ArrayLike) -> None:
+        """Keep only the scenarios ``rows`` (indices into the current batch), in that order."""
+        r = np.asarray(rows, dtype=np.intp)
+        for name in _ROWS:
+            setattr(self, name, getattr(self, name)[r])
+        self._slots = [s.rows(r) for s in self._slots]
+        self.configs = tuple(self.configs[i] for i in r)
 
     # -- the cycle --------------------------------------------------------------------
 
     def step(self, time_s: float, true_pos_m: ArrayLike, true_vel_mps: ArrayLike) -> Picture:
-        """The picture at ``time_s`` given the true states now ((N, 3) each)."""
+        """The picture at ``time_s`` given the true states now ((N, 3) each; (B, N, 3) for
+        a batch)."""
         t = float(time_s)
         pos = np.asarray(true_pos_m, dtype=float)
         vel = np.asarray(true_vel_mps, dtype=float)
-        n = self.n
-        if pos.shape != (n, 3) or vel.shape != (n, 3):
-            raise ValueError(f"expected true states of shape ({n}, 3), got {pos.shape}")
-        if self._prev is not None and t <= self._prev[0]:
-            raise ValueError(f"times must increase: {t} after {self._prev[0]}")
+        shape = (len(self.seeds), self.n, 3) if self.batched else (self.n, 3)
+        if pos.shape != shape or vel.shape != shape:
+            raise ValueError(f"expected true states of shape {shape}, got {pos.shape}")
+        if t <= self._t_last:
+            raise ValueError(f"times must increase: {t} after {self._t_last}")
+        self._t_last = t
+        if not self.batched:
+            pos, vel = pos[None], vel[None]
         if self.perfect:
-            self._prev = (t, pos, vel)
-            return _truth_picture(t, pos, vel)
-        if self._prev is None:
-            self._start(t, pos, vel)
-        self._generate(t, pos, vel)
-        self._deliver(t)
-        own_err = self._own_errors(t)
-        self._prev = (t, pos.copy(), vel.copy())
-        self._steps += 1
-        return self._picture(t, pos, vel, own_err)
+            pic = _truth_picture(t, pos, vel)
+        else:
+            if not self._started:
+                self._start(t, pos, vel)
+            self._generate(t, pos, vel)
+            self._deliver(t)
+            own_err = self._own_errors(t)
+            self._t_prev = np.full(len(self.seeds), t)
+            self._p_prev, self._v_prev = pos.copy(), vel.copy()
+            self._steps += 1
+            pic = self._picture(t, pos, vel, own_err)
+        return pic if self.batched else pic.scenario(0)
 
     def _start(self, t: float, pos: F64, vel: F64) -> None:
         """Before the first call: constant velocity, broadcasts already flowing."""
+        self._started = True
         self._t0 = t
-        history_s = float(np.max(self.warmup_s + self.latency_s)) + self.update_s
+        # per scenario: the longest warm-up and latency of its aircraft, plus one period
+        history_s = np.max(self.warmup_s + self.latency_s, axis=1, keepdims=True) + self.update_s
         # first message time per transmitter: in (t - history, t - history + update]
         self._next_s = t - history_s + self.phase_s
-        self._count[:] = 0
-        earliest = t - float(np.max(history_s))
-        self._prev = (earliest, pos - vel * (t - earliest), vel.copy())
+        earliest = t - np.max(history_s, axis=1)  # (B,)
+        self._t_prev = earliest
+        self._p_prev = pos - vel * (t - earliest)[:, None, None]
+        self._v_prev = vel.copy()
 
-    def _truth_at(
-        self, t_s: F64, t: float, pos: F64, vel: F64, which: NDArray[np.intp] | None = None
-    ) -> tuple[F64, F64]:
-        """True states at the times ``t_s`` (shape (S,)), by cubic Hermite interpolation
-        between the previous call and this one: of all aircraft, (S, N, 3) each, or of
-        aircraft ``which[s]`` at ``t_s[s]``, (S, 3) each."""
-        assert self._prev is not None
-        t_p, p0, v0 = self._prev
-        if which is not None:
-            p0, v0, pos, vel = p0[which], v0[which], pos[which], vel[which]
-            s = ((t_s - t_p) / (t - t_p))[:, None]
-            return self._hermite(s, t_s == t, t - t_p, p0, v0, pos, vel, 1)
-        s = ((t_s - t_p) / (t - t_p))[:, None, None]
-        return self._hermite(s, t_s == t, t - t_p, p0, v0, pos, vel, 2)
+    def _truth_tx(self, t_s: F64, t: float, pos: F64, vel: F64) -> tuple[F64, F64]:
+        """True state of each transmitter j at its time ``t_s[b, j]``: (B, N, 3) each, by
+        cubic Hermite interpolation between the previous call and this one (exact for a
+        constant acceleration)."""
+        h = (t - self._t_prev)[:, None]
+        s = ((t_s - self._t_prev[:, None]) / h)[..., None]
+        return _hermite(s, t_s == t, h[..., None], self._p_prev, self._v_prev, pos, vel)
 
-    @staticmethod
-    def _hermite(
-        s: F64, at_end: B, h: float, p0: F64, v0: F64, pos: F64, vel: F64, dims: int
-    ) -> tuple[F64, F64]:
-        s2, s3 = s * s, s * s * s
-        h00, h10, h01, h11 = 2 * s3 - 3 * s2 + 1, s3 - 2 * s2 + s, -2 * s3 + 3 * s2, s3 - s2
-        p = h00 * p0 + h10 * h * v0 + h01 * pos + h11 * h * vel
-        d00, d10, d01, d11 = 6 * s2 - 6 * s, 3 * s2 - 4 * s + 1, -6 * s2 + 6 * s, 3 * s2 - 2 * s
-        v = (d00 * p0 + d01 * pos) / h + d10 * v0 + d11 * vel
-        end = at_end.reshape(at_end.shape + (1,) * dims)
-        return np.where(end, pos, p), np.where(end, vel, v)
+    def _truth_all(self, t_s: F64, t: float, pos: F64, vel: F64) -> F64:
+        """True positions of every aircraft at each transmitter's time: (B, N_tx, N, 3)."""
+        h = (t - self._t_prev)[:, None]
+        s = ((t_s - self._t_prev[:, None]) / h)[..., None, None]
+        at_end = np.broadcast_to((t_s == t)[..., None], (*t_s.shape, self.n))
+        p, _ = _hermite(
+            s,
+            at_end,
+            h[..., None, None],
+            self._p_prev[:, None],
+            self._v_prev[:, None],
+            pos[:, None],
+            vel[:, None],
+        )
+        return p
 
     def _advance(self, u: F64, t_u: F64, t_s: F64, w: F64, which: B) -> None:
         """Gauss-Markov step of the unit states ``u`` (in place) to ``t_s`` for ``which``."""
@@ -561,44 +666,51 @@ class Surveillance:
         dt = np.where(first, 0.0, t_s - np.where(np.isnan(t_u), 0.0, t_u))
         with np.errstate(divide="ignore", invalid="ignore"):
             phi = np.where(self.correlation_s > 0.0, np.exp(-dt / self.correlation_s), 0.0)
-        new = phi[:, None] * u + np.sqrt(1.0 - phi * phi)[:, None] * w
-        new = np.where(first[:, None], w, new)
+        new = phi[..., None] * u + np.sqrt(1.0 - phi * phi)[..., None] * w
+        new = np.where(first[..., None], w, new)
         u[which] = new[which]
         t_u[which] = t_s[which]
 
     def _generate(self, t: float, pos: F64, vel: F64) -> None:
         """Every broadcast with a time of applicability up to ``t``: errors, reception."""
         n = self.n
-        eye = np.eye(n, dtype=bool)
+        idx = self._idx
+        off = ~np.eye(n, dtype=bool)
+        any_drop = bool((self.drop_probability > 0.0).any())
         while True:
-            m = self._next_s <= t
+            m = self._next_s <= t  # (B, N)
             if not m.any():
                 break
             tm = np.where(m, self._next_s, t)
-            tx_p, tx_v = self._truth_at(tm, t, pos, vel, self._idx)  # j at its message time
-            w = normals6(self.seed, ROLE_BROADCAST, self._idx, self._count)
+            tx_p, tx_v = self._truth_tx(tm, t, pos, vel)
+            w = _normals6(_hash(self._p_broadcast[:, None], idx[None, :], self._count))
             self._advance(self._tx_u, self._tx_t, tm, w, m)
-            z = np.concatenate([tx_p, tx_v], axis=1) + self.sigma * self._tx_u
+            z = np.concatenate([tx_p, tx_v], axis=-1) + self.sigma * self._tx_u
             # receiver i hears j's message if in range (at the message time) and not dropped
+            pending = m[:, None, :] & off
             if self.limited_range:
-                everyone_p, _ = self._truth_at(tm, t, pos, vel)  # (tx j, aircraft, 3)
-                dist = np.linalg.norm(everyone_p - tx_p[:, None, :], axis=-1).T  # (rx, tx)
-                heard = dist <= self.range_m[:, None]
-            else:
-                heard = np.ones((n, n), dtype=bool)
-            drop = (
-                uniform(self.seed, ROLE_DROP, self._idx[:, None], self._idx[None, :], self._count)
-                < self.drop_probability[:, None]
-            )
+                everyone = self._truth_all(tm, t, pos, vel)  # (B, tx j, aircraft, 3)
+                dist = np.linalg.norm(everyone - tx_p[:, :, None, :], axis=-1)
+                pending &= np.swapaxes(dist, 1, 2) <= self.range_m[:, :, None]
+            if any_drop:
+                u = _to_unit(
+                    _hash(
+                        self._p_drop[:, None, None],
+                        idx[None, :, None],
+                        idx[None, None, :],
+                        self._count[:, None, :],
+                    )
+                )
+                pending &= u >= self.drop_probability[:, :, None]
             # before the first call, each receiver takes only its own warm-up's worth
-            since = self._t0 - self.warmup_s[:, None] - self.latency_s[:, None] - self.update_s
-            pending = m[None, :] & heard & ~drop & ~eye & (tm[None, :] > since)
+            since = self._t0 - (self.warmup_s + self.latency_s)[:, :, None]
+            pending &= tm[:, None, :] > since - self.update_s[:, None, :]
             if pending.any():
-                self._tracks.slots.append(
+                self._slots.append(
                     _Slot(
                         time_s=tm,
                         z=z,
-                        deliver_s=tm[None, :] + self.latency_s[:, None],
+                        deliver_s=tm[:, None, :] + self.latency_s[:, :, None],
                         pending=pending,
                     )
                 )
@@ -607,30 +719,28 @@ class Surveillance:
 
     def _deliver(self, t: float) -> None:
         """Filter every message delivered by ``t``, in order, into the tracks."""
-        tr = self._tracks
         kept = []
-        for slot in tr.slots:
+        for slot in self._slots:
             now = slot.pending & (slot.deliver_s <= t)
             if now.any():
                 self._update(now, slot)
                 slot.pending = slot.pending & ~now
             if slot.pending.any():
                 kept.append(slot)
-        tr.slots = kept
+        self._slots = kept
 
     def _update(self, now: B, slot: _Slot) -> None:
-        """Kalman update of the tracks ``now`` ((N, N) mask) with the slot's messages (dense
-        over all pairs: cheaper in numpy than gathering the pairs)."""
-        tr = self._tracks
-        zp, zv = slot.z[None, :, :3], slot.z[None, :, 3:]
-        rp = (self.sigma[:, :3] ** 2)[None]
-        rv = (self.sigma[:, 3:] ** 2)[None]
-        tm = slot.time_s[None, :]
-        new = ~tr.has
-        dt = np.where(new, 0.0, tm - np.where(new, tm, tr.time_s))[..., None]
-        q = self.q[:, None, None]
-        x, v = tr.pos, tr.vel
-        a, b, c = tr.ppp, tr.ppv, tr.pvv
+        """Kalman update of the tracks ``now`` ((B, N, N) mask) with the slot's messages
+        (dense over all pairs: cheaper in numpy than gathering the pairs)."""
+        zp, zv = slot.z[:, None, :, :3], slot.z[:, None, :, 3:]
+        rp = (self.sigma[..., :3] ** 2)[:, None]
+        rv = (self.sigma[..., 3:] ** 2)[:, None]
+        tm = slot.time_s[:, None, :]
+        new = ~self._trk_has
+        dt = np.where(new, 0.0, tm - np.where(new, tm, self._trk_time_s))[..., None]
+        q = self.q[:, :, None, None]
+        x, v = self._trk_pos, self._trk_vel
+        a, b, c = self._trk_ppp, self._trk_ppv, self._trk_pvv
         # predict: continuous white-noise acceleration of spectral density q (a full-rank
         # process noise: a piecewise-constant one would let exact velocity measurements pin
         # the position and the filter would stop listening to positions)
@@ -660,56 +770,53 @@ class Surveillance:
         # exact measurements (both sigmas 0), new tracks and degenerate cases take z
         take = ((rp == 0.0) & (rv == 0.0)) | ~ok | new[..., None]
         m = now[..., None]
-        tr.pos = np.where(m, np.where(take, zp, x_new), tr.pos)
-        tr.vel = np.where(m, np.where(take, zv, v_new), tr.vel)
-        tr.ppp = np.where(m, np.where(take, rp, a_new), tr.ppp)
-        tr.ppv = np.where(m, np.where(take, 0.0, b_new), tr.ppv)
-        tr.pvv = np.where(m, np.where(take, rv, c_new), tr.pvv)
-        tr.time_s = np.where(now, tm, tr.time_s)
-        tr.received_s = np.where(now, slot.deliver_s, tr.received_s)
-        tr.has = tr.has | now
+        self._trk_pos = np.where(m, np.where(take, zp, x_new), self._trk_pos)
+        self._trk_vel = np.where(m, np.where(take, zv, v_new), self._trk_vel)
+        self._trk_ppp = np.where(m, np.where(take, rp, a_new), self._trk_ppp)
+        self._trk_ppv = np.where(m, np.where(take, 0.0, b_new), self._trk_ppv)
+        self._trk_pvv = np.where(m, np.where(take, rv, c_new), self._trk_pvv)
+        self._trk_time_s = np.where(now, tm, self._trk_time_s)
+        self._trk_received_s = np.where(now, slot.deliver_s, self._trk_received_s)
+        self._trk_has = self._trk_has | now
 
     def _own_errors(self, t: float) -> F64:
-        """(N, 6) own navigation errors at ``t``."""
-        n = self.n
-        ts = np.full(n, t)
-        out = np.zeros((n, 6))
-        ind = ~self.own_from_broadcast
+        """(B, N, 6) own navigation errors at ``t``."""
+        ts = np.full(self._next_s.shape, t)
+        out = np.zeros(self.sigma.shape)
+        ind = ~self.own_from_broadcast & (self.own_sigma != 0.0).any(axis=-1)
         if ind.any():
-            w = normals6(self.seed, ROLE_OWN, self._idx, self._steps)
+            w = _normals6(_hash(self._p_own[:, None], self._idx[None, :], self._steps))
             self._advance(self._own_u, self._own_t, ts, w, ind)
             out[ind] = (self.own_sigma * self._own_u)[ind]
         brd = self.own_from_broadcast
         if brd.any():
-            w = normals6(self.seed, ROLE_OWN_BROADCAST, self._idx, self._steps)
+            w = _normals6(_hash(self._p_own_broadcast[:, None], self._idx[None, :], self._steps))
             self._advance(self._tx_u, self._tx_t, ts, w, brd)
             out[brd] = (self.sigma * self._tx_u)[brd]
         return out
 
     def _picture(self, t: float, pos: F64, vel: F64, own_err: F64) -> Picture:
-        tr = self._tracks
         n = self.n
-        age = t - tr.time_s
-        valid = tr.has & (t - tr.received_s <= self.coast_s[:, None])
-        est_p = tr.pos + tr.vel * age[..., None]
-        est_v = tr.vel.copy()
+        age = t - self._trk_time_s
+        valid = self._trk_has & (t - self._trk_received_s <= self.coast_s[:, :, None])
+        est_p = self._trk_pos + self._trk_vel * age[..., None]
         est_p = np.where(valid[..., None], est_p, np.nan)
-        est_v = np.where(valid[..., None], est_v, np.nan)
+        est_v = np.where(valid[..., None], self._trk_vel, np.nan)
         age = np.where(valid, age, np.nan)
         exact = self.exact_pair
         if exact.any():
-            est_p = np.where(exact[..., None], pos[None, :, :], est_p)
-            est_v = np.where(exact[..., None], vel[None, :, :], est_v)
+            est_p = np.where(exact[..., None], pos[:, None, :, :], est_p)
+            est_v = np.where(exact[..., None], vel[:, None, :, :], est_v)
             valid = valid | exact
             age = np.where(exact, 0.0, age)
-        eo = self.exact_own[:, None]
-        own_p = np.where(eo, pos, pos + own_err[:, :3])
-        own_v = np.where(eo, vel, vel + own_err[:, 3:])
+        eo = self.exact_own[..., None]
+        own_p = np.where(eo, pos, pos + own_err[..., :3])
+        own_v = np.where(eo, vel, vel + own_err[..., 3:])
         d = np.arange(n)
-        est_p[d, d] = own_p
-        est_v[d, d] = own_v
-        valid[d, d] = True
-        age[d, d] = 0.0
+        est_p[:, d, d] = own_p
+        est_v[:, d, d] = own_v
+        valid[:, d, d] = True
+        age[:, d, d] = 0.0
         return Picture(
             time_s=t,
             own_pos_m=own_p,
@@ -721,16 +828,29 @@ class Surveillance:
         )
 
 
+def _hermite(s: F64, at_end: B, h: F64, p0: F64, v0: F64, p1: F64, v1: F64) -> tuple[F64, F64]:
+    """Cubic Hermite interpolation at the fractions ``s`` of an interval of length ``h``
+    from (p0, v0) to (p1, v1); exactly (p1, v1) where ``at_end``."""
+    s2 = s * s
+    s3 = s2 * s
+    h00, h10, h01, h11 = 2 * s3 - 3 * s2 + 1, s3 - 2 * s2 + s, -2 * s3 + 3 * s2, s3 - s2
+    p = h00 * p0 + h10 * h * v0 + h01 * p1 + h11 * h * v1
+    d00, d10, d01, d11 = 6 * s2 - 6 * s, 3 * s2 - 4 * s + 1, -6 * s2 + 6 * s, 3 * s2 - 2 * s
+    v = (d00 * p0 + d01 * p1) / h + d10 * v0 + d11 * v1
+    end = at_end[..., None]
+    return np.where(end, p1, p), np.where(end, v1, v)
+
+
 def _truth_picture(t: float, pos: F64, vel: F64) -> Picture:
-    n = pos.shape[0]
+    nb, n = pos.shape[:2]
     return Picture(
         time_s=t,
         own_pos_m=pos.copy(),
         own_vel_mps=vel.copy(),
-        pos_m=np.broadcast_to(pos, (n, n, 3)).copy(),
-        vel_mps=np.broadcast_to(vel, (n, n, 3)).copy(),
-        valid=np.ones((n, n), dtype=bool),
-        age_s=np.zeros((n, n)),
+        pos_m=np.broadcast_to(pos[:, None], (nb, n, n, 3)).copy(),
+        vel_mps=np.broadcast_to(vel[:, None], (nb, n, n, 3)).copy(),
+        valid=np.ones((nb, n, n), dtype=bool),
+        age_s=np.zeros((nb, n, n)),
     )
 
 

@@ -526,3 +526,42 @@ def test_antisymmetric_forces_are_never_incompatible(force: np.ndarray, pos: np.
     flags = incompatible_senses(sh, sv, np.ones(4, bool))
     assert np.array_equal(flags.horizontal, (sh != 0) & ~np.eye(4, dtype=bool))
     assert np.array_equal(flags.vertical, (sv != 0) & ~np.eye(4, dtype=bool))
+
+
+# ---------------------------------------------------------------------------------------
+# Batches: several scenarios at once, each with exactly its own numbers
+
+
+def _same(a: Picture, b: Picture) -> None:
+    for name in ("own_pos_m", "own_vel_mps", "pos_m", "vel_mps", "valid", "age_s"):
+        x, y = getattr(a, name), getattr(b, name)
+        assert x.tobytes() == y.tobytes() or np.array_equal(x, y, equal_nan=True), name
+
+
+def test_a_batch_flies_each_scenario_as_alone() -> None:
+    n = 4
+    configs = [
+        SurveillanceConfig(nacp=8, nacv=2, correlation_s=30.0, latency_s=1.0),
+        None,  # perfect
+        [SurveillanceConfig(drop_probability=0.3, range_m=30 * NM, warmup_s=5.0)] * 3
+        + [SurveillanceConfig(nacp=9, own_source=OwnSource.BROADCAST, update_s=0.7)],
+        SurveillanceConfig(own_position_sigma_m=4.0, own_velocity_sigma_mps=0.1),
+    ]
+    seeds = [3, 4, 5, 3]
+    pos0, vel = _ring(n)
+    shift = np.arange(4)[:, None, None] * np.array([500.0, -300.0, 10.0])
+    batch = Surveillance.batch(configs, n, seeds, cycle_s=1.0)
+    alone = [Surveillance(c, n, s, cycle_s=1.0) for c, s in zip(configs, seeds, strict=True)]
+    rows = np.arange(4)
+    for k in range(60):
+        truth = pos0[None] + shift + vel[None] * k
+        vel_b = np.broadcast_to(vel, truth.shape)
+        if k == 30:  # scenarios 1 and 3 finish
+            rows = np.array([0, 2])
+            batch.keep([0, 2])
+        pic = batch.step(float(k), truth[rows], vel_b[rows])
+        for b, r in enumerate(rows):
+            one = alone[r].step(float(k), truth[r], vel)
+            _same(pic.scenario(b), one)
+        if k < 30:
+            assert pic.pos_m[1].tobytes() == np.broadcast_to(truth[1], (n, n, 3)).tobytes()
