@@ -565,3 +565,23 @@ def test_a_batch_flies_each_scenario_as_alone() -> None:
             _same(pic.scenario(b), one)
         if k < 30:
             assert pic.pos_m[1].tobytes() == np.broadcast_to(truth[1], (n, n, 3)).tobytes()
+
+
+def test_generated_traffic_takes_the_scenario_table(tmp_path: Path) -> None:
+    p = tmp_path / "poly.toml"
+    p.write_text(
+        'model = "pointmass"\n[generator]\nkind = "polygon"\nn = 8\n'
+        "[surveillance]\nnacp = 9\nnacv = 3\nlatency_s = 1.0\n",
+        encoding="utf-8",
+    )
+    s = load_scenario(p)
+    assert s.surveillance_configs() == (SurveillanceConfig(nacp=9, nacv=3, latency_s=1.0),) * 8
+    assert main(["validate", str(p)]) == 0
+
+
+def test_every_key_is_documented() -> None:
+    from acas_fdm.io.scenario_file import SURVEILLANCE_KEYS
+
+    readme = (ROOT / "scenarios" / "README.md").read_text(encoding="utf-8")
+    for key in SURVEILLANCE_KEYS:
+        assert f"\n{key} = " in readme, key
