@@ -102,8 +102,8 @@ a constant-velocity intruder.
 
 **Perfect mode is exact**: a transmitter with zero errors and ``update_s <= cycle_s`` seen
 by a receiver with no latency, no drops and unlimited range is seen at its true state,
-bit for bit (``pos_m[i, j] is true_pos_m[j]``'s values); own estimates with zero own errors
-are the true state. When every aircraft is perfect, :meth:`Surveillance.step` returns the
+bit for bit (``pos_m[i, j] == true_pos_m[j]`` exactly); own estimates with zero own
+errors are the true state. When every aircraft is perfect, :meth:`Surveillance.step` returns the
 truth without running anything (the outputs stay byte-identical to flying without
 surveillance).
 
@@ -111,7 +111,13 @@ surveillance).
 role, aircraft index, receiver index, message number) rather than sequential numpy
 Generators: a drop of message k of j at receiver i is the same whatever the other aircraft
 do, so adding an aircraft, or changing another one's update rate, reshuffles nobody else's
-errors or drops (with numpy Generators that would take one generator per pair).
+errors or drops (with numpy Generators that would take one generator per pair). One
+exception: the history before the first call spans the scenario's longest ``warmup_s`` plus
+``latency_s``, so an added aircraft with a longer one shifts everybody's first message.
+A scenario flown in a batch gets exactly the numbers it gets alone.
+
+Not modelled: NIC/SIL integrity, TIS-B/ADS-R rebroadcasts, message decoding (the
+message is a state with a time of applicability), wrong or missing NAC declarations.
 """
 
 from __future__ import annotations
