@@ -20,7 +20,7 @@ from acas_fdm.logic.params import Resolver
 from acas_fdm.scenario import Model, Scenario
 from acas_fdm.simulation import RunResult, run
 from acas_fdm.tomlfile import read_toml
-from acas_fdm.units import DEG, FT, KT
+from acas_fdm.units import DEG, FT, KT, NM
 from acas_fdm.wind import Wind, WindLayer, ground_speed_for_airspeed
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
@@ -281,7 +281,18 @@ def test_shipped_encounters_in_60_kt(name: str, from_deg: float) -> None:
     )
     assert _fly(s, Resolver.NONE).los >= 1
     kept = _fly(s, Resolver.SFF)
-    assert kept.los == 0 and kept.min_sep_nm > 5.0
+    assert kept.los == 0 and kept.min_sep_nm > s.logic.h0_m / NM
+
+
+@pytest.mark.jsbsim
+def test_jsbsim_headon_in_60_kt_from_225() -> None:
+    """The head-on on the 6-DOF in a quartering wind: lost without avoidance, kept with."""
+    s = replace(
+        load_scenario(SCENARIOS / "headon.toml"), wind=Wind.constant(225.0 * DEG, 60.0 * KT)
+    )
+    assert _fly(s, Resolver.NONE, Model.JSBSIM).los >= 1
+    kept = _fly(s, Resolver.SFF, Model.JSBSIM)
+    assert kept.los == 0 and kept.min_sep_nm > s.logic.h0_m / NM
 
 
 # --- JSBSim --------------------------------------------------------------------------
