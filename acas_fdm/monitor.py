@@ -95,38 +95,75 @@ class _KindState:
         self.min_v_m = self.min_v_m[keep]
         self.count = self.count[keep]
 
+    def insert(self, at: NDArray[np.intp]) -> None:
+        """New pairs (columns) before the columns ``at``."""
+        self.open = np.insert(self.open, at, False, axis=1)
+        self.start_s = np.insert(self.start_s, at, 0.0, axis=1)
+        self.min_h_m = np.insert(self.min_h_m, at, np.inf, axis=1)
+        self.min_v_m = np.insert(self.min_v_m, at, np.inf, axis=1)
+
+
+_PAIR_FIELDS = (
+    ("min_h_m", np.inf),
+    ("min_h_time_s", np.nan),
+    ("min_v_m", np.inf),
+    ("min_v_time_s", np.nan),
+    ("min_dist_m", np.inf),
+    ("min_dist_time_s", np.nan),
+    ("min_h_2v0_m", np.inf),
+)
+
 
 class SeparationMonitor:
     """Vectorised over a batch of independent runs (``runs``, all with ``n`` aircraft) and
     their pairs i < j; arrays are (runs, pairs). Python only touches pairs whose state
-    changes. Run ``b`` of the batch is row ``b``; :meth:`select` drops finished runs."""
+    changes. Run ``b`` of the batch is row ``b``; :meth:`select` drops finished runs.
 
-    def __init__(self, params: LogicParams, n: int, runs: int = 1) -> None:
+    Dense (default): every pair, from the start. ``sparse``: only the pairs that have
+    come within the pair layout's slots (the logic's range) in some run of the batch,
+    added as they do (columns kept in (i, j) order, the dense order), and updated only
+    while they are in it: a pair's minima are those of the cycles it spent within range,
+    an event still open when it leaves is closed then. Memory grows with the pairs that
+    ever met, not N^2. Losses of separation and NMAC cannot be missed as long as the
+    range exceeds h0 plus what the pair closes in a cycle (checked by the caller)."""
+
+    def __init__(self, params: LogicParams, n: int, runs: int = 1, sparse: bool = False) -> None:
         self.params = params
         self.n = n
-        self.iu, self.ju = np.triu_indices(n, k=1)
+        self.sparse = sparse
+        if sparse:
+            self.iu, self.ju = np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+        else:
+            self.iu, self.ju = np.triu_indices(n, k=1)
         m = len(self.iu)
         self.kinds = {k: _KindState(runs, m) for k in KINDS}
         self.events: list[list[Event]] = [[] for _ in range(runs)]
         # Per pair: min horizontal while vertically closer than v0, min vertical while
-        # horizontally closer than h0, min slant distance; and when.
-        self.min_h_m = np.full((runs, m), np.inf)
-        self.min_h_time_s = np.full((runs, m), np.nan)
-        self.min_v_m = np.full((runs, m), np.inf)
-        self.min_v_time_s = np.full((runs, m), np.nan)
-        self.min_dist_m = np.full((runs, m), np.inf)
-        self.min_dist_time_s = np.full((runs, m), np.nan)
-        self._prev_r: F64 | None = None  # the relative positions r1 of the last update
-        # Min horizontal while vertically closer than 2 v0 (continuous): the pair never
-        # came near (nuisance: kept 2 h0 horizontally or 2 v0 vertically) when >= 2 h0.
-        self.min_h_2v0_m = np.full((runs, m), np.inf)
-        # Every pair three times, for the LoS, NMAC and 2 v0 vertical limits.
-        self._iu2 = np.concatenate([self.iu, self.iu, self.iu])
-        self._ju2 = np.concatenate([self.ju, self.ju, self.ju])
-        self._limits = np.concatenate(
-            [np.full(m, params.v0_m), np.full(m, NMAC_V_M), np.full(m, 2.0 * params.v0_m)]
-        )
+        # horizontally closer than h0, min slant distance; and when. Min horizontal while
+        # vertically closer than 2 v0 (continuous): the pair never came near (nuisance:
+        # kept 2 h0 horizontally or 2 v0 vertically) when >= 2 h0.
+        for name, init in _PAIR_FIELDS:
+            setattr(self, name, np.full((runs, m), init))
+        self.min_h_m: F64
+        self.min_h_time_s: F64
+        self.min_v_m: F64
+        self.min_v_time_s: F64
+        self.min_dist_m: F64
+        self.min_dist_time_s: F64
+        self.min_h_2v0_m: F64
+        self._prev_pos: F64 | None = None  # the positions of the last update
+        self._set_rows(self.iu, self.ju)
         self._prev_t = 0.0
+
+    def _set_rows(self, iu: NDArray[np.int64], ju: NDArray[np.int64]) -> None:
+        """Every pair three times, for the LoS, NMAC and 2 v0 vertical limits."""
+        m = len(iu)
+        self._iu2 = np.concatenate([iu, iu, iu])
+        self._ju2 = np.concatenate([ju, ju, ju])
+        p = self.params
+        self._limits = np.concatenate(
+            [np.full(m, p.v0_m), np.full(m, NMAC_V_M), np.full(m, 2.0 * p.v0_m)]
+        )
 
     def counts(self, run: int = 0) -> dict[str, int]:
         """Number of events of each kind so far in a run (open ones included)."""
@@ -144,33 +181,73 @@ class SeparationMonitor:
         for st in self.kinds.values():
             st.select(keep)
         self.events = [self.events[b] for b in keep]
-        for name in (
-            "min_h_m",
-            "min_h_time_s",
-            "min_v_m",
-            "min_v_time_s",
-            "min_dist_m",
-            "min_dist_time_s",
-            "min_h_2v0_m",
-        ):
+        for name, _ in _PAIR_FIELDS:
             setattr(self, name, getattr(self, name)[keep])
-        if self._prev_r is not None:
-            self._prev_r = self._prev_r[keep]
+        if self._prev_pos is not None:
+            self._prev_pos = self._prev_pos[keep]
+
+    def _current(self, pp: PairParameters) -> NDArray[np.int64]:
+        """Sparse: the codes ``i * n + j`` (i < j) of the pairs in the layout's slots in
+        any run, sorted, added to the known pairs if new."""
+        lay = pp.layout
+        assert lay.index is not None and lay.valid is not None
+        n = self.n
+        runs = lay.index.shape[0]
+        j = lay.index - (np.arange(runs, dtype=np.int64) * n)[:, None, None]
+        i = np.broadcast_to(np.arange(n, dtype=np.int64)[None, :, None], j.shape)
+        upper = lay.valid & (j > i)
+        codes = np.unique(i[upper] * n + j[upper])
+        known = self.iu * n + self.ju
+        new = codes[~np.isin(codes, known, assume_unique=True)]
+        if len(new):
+            at = np.searchsorted(known, new)
+            self.iu = np.insert(self.iu, at, new // n)
+            self.ju = np.insert(self.ju, at, new % n)
+            for st in self.kinds.values():
+                st.insert(at)
+            for name, init in _PAIR_FIELDS:
+                setattr(self, name, np.insert(getattr(self, name), at, init, axis=1))
+        return codes
+
+    def _protection_sparse(self, pp: PairParameters, codes: NDArray[np.int64]) -> B:
+        """(runs, pairs of ``codes``) inside a protection volume, from a sparse layout's
+        slots (pairs out of them are beyond range: in none)."""
+        p = self.params
+        lay = pp.layout
+        assert lay.index is not None and lay.valid is not None
+        n = self.n
+        runs = lay.index.shape[0]
+        j = lay.index - (np.arange(runs, dtype=np.int64) * n)[:, None, None]
+        i = np.arange(n, dtype=np.int64)[None, :, None]
+        inside = (pp.tau < p.tau0_s) | (pp.s < p.s0_s) | (pp.d < p.h0_m)
+        b, ii, k = np.nonzero(lay.valid & (j > i) & inside)
+        out = np.zeros((runs, len(codes)), dtype=bool)
+        out[b, np.searchsorted(codes, ii * n + j[b, ii, k])] = True
+        return out
 
     def update(self, time_s: float, pos_m: F64, pp: PairParameters) -> list[list[Event]]:
-        """Feed one cycle's state (``pos_m`` (runs, N, 3), ``pp`` of (runs, N, N) pair
+        """Feed one cycle's state (``pos_m`` (runs, N, 3), ``pp`` of (runs, N, K) pair
         arrays); returns, per run, the events that closed at this cycle."""
-        iu, ju = self.iu, self.ju
         p = self.params
+        cols: NDArray[np.intp] | None = None
+        if self.sparse:
+            codes = self._current(pp)
+            cols = np.searchsorted(self.iu * self.n + self.ju, codes)
+            iu, ju = self.iu[cols], self.ju[cols]
+            self._set_rows(iu, ju)
+        else:
+            iu, ju = self.iu, self.ju
         m = len(iu)
         # LoS (v0), NMAC (100 ft) and 2 v0 in one pass: every pair three times (rows k,
         # m + k, 2 m + k), one vertical limit per row.
         r1_both = pos_m[:, self._ju2] - pos_m[:, self._iu2]
-        r0_both = r1_both if self._prev_r is None else self._prev_r
-        t_prev = self._prev_t if self._prev_r is not None else time_s
+        if self._prev_pos is None:
+            r0_both = r1_both
+        else:
+            r0_both = self._prev_pos[:, self._ju2] - self._prev_pos[:, self._iu2]
+        t_prev = self._prev_t if self._prev_pos is not None else time_s
         both_h, both_t = min_horizontal_while_vertical(r0_both, r1_both, self._limits)
         los_h, nmac_h = both_h[:, :m], both_h[:, m : 2 * m]
-        self.min_h_2v0_m = np.minimum(self.min_h_2v0_m, both_h[:, 2 * m :])
         t_los = both_t[:, :m]
         r1 = r1_both[:, :m]
         x1, y1, z1 = r1[..., 0], r1[..., 1], r1[..., 2]
@@ -182,20 +259,42 @@ class SeparationMonitor:
         v_both = np.abs(z0_both + both_t * (r1_both[..., 2] - z0_both))
         v_los, v_nmac = v_both[:, :m], v_both[:, m : 2 * m]
 
-        better = los_h < self.min_h_m
-        self.min_h_m = np.where(better, los_h, self.min_h_m)
-        self.min_h_time_s = np.where(better, t_prev + t_los * (time_s - t_prev), self.min_h_time_s)
-        better = (h1 < p.h0_m) & (v1 < self.min_v_m)
-        self.min_v_m = np.where(better, v1, self.min_v_m)
-        self.min_v_time_s = np.where(better, time_s, self.min_v_time_s)
-        better = dist < self.min_dist_m
-        self.min_dist_m = np.where(better, dist, self.min_dist_m)
-        self.min_dist_time_s = np.where(better, time_s, self.min_dist_time_s)
+        def field(name: str) -> F64:
+            a: F64 = getattr(self, name)
+            return a if cols is None else a[:, cols]
+
+        def store(name: str, value: F64) -> None:
+            if cols is None:
+                setattr(self, name, value)
+            else:
+                getattr(self, name)[:, cols] = value
+
+        store("min_h_2v0_m", np.minimum(field("min_h_2v0_m"), both_h[:, 2 * m :]))
+        min_h = field("min_h_m")
+        better = los_h < min_h
+        store("min_h_m", np.where(better, los_h, min_h))
+        store(
+            "min_h_time_s",
+            np.where(better, t_prev + t_los * (time_s - t_prev), field("min_h_time_s")),
+        )
+        min_v = field("min_v_m")
+        better = (h1 < p.h0_m) & (v1 < min_v)
+        store("min_v_m", np.where(better, v1, min_v))
+        store("min_v_time_s", np.where(better, time_s, field("min_v_time_s")))
+        min_d = field("min_dist_m")
+        better = dist < min_d
+        store("min_dist_m", np.where(better, dist, min_d))
+        store("min_dist_time_s", np.where(better, time_s, field("min_dist_time_s")))
 
         # Inside a protection volume (p < p0 for tau, s or d), at the pairs i < j only.
-        prot = (
-            (pp.tau[:, iu, ju] < p.tau0_s) | (pp.s[:, iu, ju] < p.s0_s) | (pp.d[:, iu, ju] < p.h0_m)
-        )
+        if pp.layout.dense:
+            prot = (
+                (pp.tau[:, iu, ju] < p.tau0_s)
+                | (pp.s[:, iu, ju] < p.s0_s)
+                | (pp.d[:, iu, ju] < p.h0_m)
+            )
+        else:
+            prot = self._protection_sparse(pp, codes if cols is not None else iu * self.n + ju)
         flags = {
             "los": (los_h < p.h0_m, los_h, v_los),
             "nmac": (nmac_h < NMAC_H_M, nmac_h, v_nmac),
@@ -205,6 +304,16 @@ class SeparationMonitor:
         for kind in KINDS:
             now, mh, mv = flags[kind]
             st = self.kinds[kind]
+            if cols is not None:
+                # Every known pair: those out of the slots are not in any state now.
+                full = np.zeros(st.open.shape, dtype=bool)
+                full[:, cols] = now
+                now = full
+                mh_full = np.full(st.open.shape, np.inf)
+                mh_full[:, cols] = mh
+                mv_full = np.full(st.open.shape, np.inf)
+                mv_full[:, cols] = mv
+                mh, mv = mh_full, mv_full
             if not now.any() and not st.open.any():
                 continue  # nothing open, nothing starts: no state changes
             starting = now & ~st.open
@@ -222,7 +331,7 @@ class SeparationMonitor:
                 self.events[b].append(e)
                 closed[b].append(e)
             st.open = now.copy()
-        self._prev_r = r1_both
+        self._prev_pos = pos_m.copy()
         self._prev_t = time_s
         return closed
 

@@ -26,9 +26,11 @@ from acas_fdm.dynamics.base import BatchDynamics, Dynamics, FleetState, InitialS
 from acas_fdm.geo import LocalFrame
 from acas_fdm.guidance import EnvelopeArrays, GuidanceParams, setpoints
 from acas_fdm.io.reports import EVENT_COLUMNS, EXTRA_COLUMNS, ReportWriter, fmt
+from acas_fdm.logic.params import LogicParams, Resolver
 from acas_fdm.logic.resolve import Plan, Traffic, commands
 from acas_fdm.logic.sliding import MODE_NAMES
 from acas_fdm.monitor import Event, ManoeuvreMonitor, SeparationMonitor
+from acas_fdm.neighbours import layout_within
 from acas_fdm.routes import Routes
 from acas_fdm.scenario import Equipage, Model, Scenario
 from acas_fdm.units import FPM, FT, KT, NM
@@ -178,6 +180,27 @@ def batch_key(scenario: Scenario, model: Model | None = None) -> tuple[object, .
     )
 
 
+# The pair layouts (logic/pairs.py): the logic's neighbour lists beat its all-pairs arrays
+# from about 24 aircraft (benchmarks/bench_logic_scaling.py), with the same commands; the
+# monitor's stay all pairs up to a few hundred aircraft, so that pairs.csv lists every pair.
+SPARSE_LOGIC_MIN_N = 24
+SPARSE_MONITOR_MIN_N = 400
+# Ground speed no airliner exceeds (Mach 1 at sea level plus a jet stream): the bound on how
+# far a pair closes in a cycle, for the sparse monitor's range check.
+MAX_GROUND_SPEED_MPS = 420.0
+
+
+def pair_layouts(n: int, params: LogicParams, range_m: F64, cycle_s: float) -> tuple[bool, bool]:
+    """Whether the logic and the separation monitor use sparse pair layouts: the logic from
+    ``SPARSE_LOGIC_MIN_N`` aircraft (the force fields and ``none``; the baselines are dense
+    only); the monitor from ``SPARSE_MONITOR_MIN_N``, and only if every run's range exceeds
+    h0 by what a pair can close in a cycle, so that no loss of separation starts out of it."""
+    logic = n >= SPARSE_LOGIC_MIN_N and params.resolver not in (Resolver.MVP, Resolver.VO)
+    reach = params.h0_m + 2.0 * MAX_GROUND_SPEED_MPS * cycle_s
+    monitor = logic and n >= SPARSE_MONITOR_MIN_N and bool(np.all(range_m >= reach))
+    return logic, monitor
+
+
 def run(
     scenario: Scenario,
     *,
@@ -252,13 +275,14 @@ def run_batch(
     cooperative = np.array([s.equipage is Equipage.COOPERATIVE for s in specs])
     address = np.array([s.address for s in specs], dtype=np.int64)
     routes = Routes(specs, params)
-    monitor = SeparationMonitor(params, n, n_runs)
+    range_m = np.array([sc.logic.range_m for sc in scenarios])
+    sparse_logic, sparse_monitor = pair_layouts(n, params, range_m, first.cycle_s)
+    monitor = SeparationMonitor(params, n, n_runs, sparse=sparse_monitor)
     manoeuvres = ManoeuvreMonitor(n_runs * n)
     dt = first.cycle_s
     # The active runs (indices into ``scenarios``), their last cycle and range.
     active = np.arange(n_runs)
     last_cycle = np.array([round(sc.duration_s / dt) for sc in scenarios])
-    range_m = np.array([sc.logic.range_m for sc in scenarios])
     duration_s = max(sc.duration_s for sc in scenarios)
 
     dyn = dynamics if dynamics is not None else make_dynamics(model, frames[0], workers)
@@ -353,6 +377,7 @@ def run_batch(
                     params,
                     env.avoid_accel_max_mps2.reshape(shape),
                     range_m[active],
+                    layout_within(traffic.pos_m, range_m[active]) if sparse_logic else None,
                 )
                 accel = accel_b.reshape(n_act * n, 3)
                 sp = setpoints(accel, state, env, dt, previous=sp_prev, params=guidance)

@@ -4,19 +4,28 @@ batches included, for every logic option; any superset of the pairs within range
 
 from __future__ import annotations
 
+import csv
+from dataclasses import replace
+from pathlib import Path
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from acas_fdm import simulation
+from acas_fdm.io import load_scenario
 from acas_fdm.logic.pairs import dense, from_pairs
 from acas_fdm.logic.params import LogicParams, Resolver
 from acas_fdm.logic.resolve import Avoidance, Plan, Traffic, commands
 from acas_fdm.logic.sliding import MODE_NONE
 from acas_fdm.neighbours import layout_within, pairs_within
+from acas_fdm.scenario import Model
+from acas_fdm.simulation import RunResult, run_batch
 from acas_fdm.units import FT, KT, NM
 from tests.test_batch import LOGIC_OPTIONS
 
+ROOT = Path(__file__).resolve().parent.parent
 SFF_OPTIONS = [p for p in LOGIC_OPTIONS if p.resolver not in (Resolver.MVP, Resolver.VO)]
 
 
@@ -161,3 +170,88 @@ def test_layout_slots_and_reverse() -> None:
     assert not valid[2 * 2 + 1]  # aircraft 2 has one neighbour: its second slot is padding
     assert flat_idx[2 * 2 + 1] == 2
     assert dense(4).k == 4 and dense(4).dense
+
+
+def _fly(path: Path, out: Path, runs: int = 1) -> list[RunResult]:
+    base = load_scenario(path)
+    scenarios = [replace(base, seed=base.seed + r) for r in range(runs)]
+    return run_batch(scenarios, out_dirs=[out / str(r) for r in range(runs)], model=Model.POINTMASS)
+
+
+@pytest.mark.parametrize("runs", [1, 3])
+def test_sparse_monitor_reports_what_the_dense_one_does(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, runs: int
+) -> None:
+    """On the polygon every pair meets within range: the sparse monitor (pairs added as they
+    come within range, tracked while they are in it) writes the dense one's reports byte for
+    byte, batches included, but for the minima a pair reaches beyond range only (the dense
+    monitor follows every pair everywhere; pairs.csv: the sparse one then says inf); so does
+    the sparse logic beside the dense one (convergence-32 flies sparse already)."""
+    path = ROOT / "scenarios" / "convergence-32.toml"
+    dense_out, sparse_out = tmp_path / "dense", tmp_path / "sparse"
+    monkeypatch.setattr(simulation, "SPARSE_LOGIC_MIN_N", 10_000)
+    dense_res = _fly(path, dense_out, runs)
+    monkeypatch.setattr(simulation, "SPARSE_LOGIC_MIN_N", 2)
+    monkeypatch.setattr(simulation, "SPARSE_MONITOR_MIN_N", 2)
+    _fly(path, sparse_out, runs)
+    assert any(r.conflicts > 0 for r in dense_res)  # the sample has events to compare
+    sc = load_scenario(path)
+    # Out of range at both cycle samples around it (the minimum between them interpolated).
+    reach_nm = (sc.logic.range_m - 2 * simulation.MAX_GROUND_SPEED_MPS * sc.cycle_s) / NM
+    beyond = 0
+    for r in range(runs):
+        for name in ("trajectory.csv", "events.csv", "summary.csv", "run.csv"):
+            a = (dense_out / str(r) / name).read_text()
+            b = (sparse_out / str(r) / name).read_text()
+            if name == "run.csv":  # the wall time differs
+                a, b = (
+                    "\n".join(x for x in t.splitlines() if not x.startswith("wall")) for t in (a, b)
+                )
+            assert a == b, name
+        with (dense_out / str(r) / "pairs.csv").open() as f:
+            rows_d = list(csv.DictReader(f))
+        with (sparse_out / str(r) / "pairs.csv").open() as f:
+            rows_s = list(csv.DictReader(f))
+        assert [x["pair"] for x in rows_d] == [x["pair"] for x in rows_s]
+        for d, sp in zip(rows_d, rows_s, strict=True):
+            for key, value in d.items():
+                if sp[key] != value:
+                    # Only a minimum reached out of range (and its time) may differ.
+                    metric = {"min_h_time_s": "min_h_nm", "min_dist_time_s": "min_dist_nm"}.get(
+                        key, key
+                    )
+                    assert metric in d and float(d[metric]) > reach_nm, (key, d, sp)
+                    beyond += 1
+    assert beyond > 0  # the case is in the sample
+
+
+def test_sparse_monitor_tracks_only_pairs_that_came_within_range(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Two aircraft far apart and a close head-on pair: the sparse monitor lists the pair
+    that met (its LoS without avoidance counted as the dense monitor does), not the others."""
+    path = ROOT / "scenarios" / "headon.toml"
+    base = replace(
+        load_scenario(path), logic=replace(load_scenario(path).logic, resolver=Resolver.NONE)
+    )
+    far = [
+        replace(
+            s,
+            aircraft_id=f"FAR{k}",
+            address=0xB00000 + k,
+            pos_m=(s.pos_m[0] + 400 * NM, s.pos_m[1], s.pos_m[2]),
+            route=tuple(replace(w, east_m=w.east_m + 400 * NM) for w in s.route),
+        )
+        for k, s in enumerate(base.aircraft)
+    ]
+    sc = replace(base, aircraft=base.aircraft + tuple(far))
+    monkeypatch.setattr(simulation, "SPARSE_LOGIC_MIN_N", 2)
+    monkeypatch.setattr(simulation, "SPARSE_MONITOR_MIN_N", 2)
+    sparse = run_batch([sc], out_dirs=[tmp_path / "s"], model=Model.POINTMASS)[0]
+    monkeypatch.setattr(simulation, "SPARSE_LOGIC_MIN_N", 10_000)
+    monkeypatch.setattr(simulation, "SPARSE_MONITOR_MIN_N", 10_000)
+    dense = run_batch([sc], out_dirs=[tmp_path / "d"], model=Model.POINTMASS)[0]
+    assert dense.los == sparse.los >= 2  # each pair (the far one too) loses separation
+    pairs = (tmp_path / "s" / "pairs.csv").read_text().splitlines()
+    assert len(pairs) == 1 + 2  # header, the two pairs that met
+    assert len((tmp_path / "d" / "pairs.csv").read_text().splitlines()) == 1 + 6
