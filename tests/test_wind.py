@@ -234,6 +234,33 @@ def test_point_mass_moves_with_the_air() -> None:
         np.testing.assert_allclose(st.extra["wind_north_mps"], [expect[1]], atol=1e-12)
 
 
+def test_point_mass_keeps_its_ground_velocity_through_a_shear() -> None:
+    """Climbing into a layer where the air moves north 20 m/s faster: the ground velocity
+    stays (inertia), the air velocity takes the change (a headwind component here)."""
+    from acas_fdm.aircraft import load_type
+    from acas_fdm.dynamics.base import Setpoints
+
+    wind = Wind(
+        layers=(
+            WindLayer(alt_m=9000.0, from_rad=180.0 * DEG, speed_mps=0.0),
+            WindLayer(alt_m=9100.0, from_rad=180.0 * DEG, speed_mps=20.0),
+        ),
+        uniform=False,
+    )
+    dyn = PointMassDynamics()
+    dyn.set_wind(wind)
+    init = InitialState(
+        aircraft_id="A", type_name="A320", pos_m=(0.0, 0.0, 9000.0), heading_rad=0.0,
+        tas_mps=200.0, vs_mps=10.0,
+    )  # fmt: skip
+    st = dyn.reset([init], [load_type("A320").envelope])
+    sp = Setpoints(bank_rad=np.zeros(1), vs_mps=np.array([10.0]), tas_mps=np.array([200.0]))
+    v0 = st.vel_mps[0].copy()
+    st = dyn.step(sp, 1.0)  # through 9000-9010 m: 2 m/s more wind
+    np.testing.assert_allclose(st.vel_mps[0], v0, atol=1e-9)
+    assert dyn.speed[0] == pytest.approx(198.0)  # relative to the air
+
+
 def _track(out: Path, aircraft: str = "AC1") -> dict[float, tuple[float, ...]]:
     import csv
 
@@ -337,3 +364,53 @@ def test_jsbsim_and_point_mass_agree_on_the_ground_track(tmp_path: Path) -> None
         assert abs(hp - hj) < 0.5, t  # both crabbed (82.3 deg)
     assert tracks[Model.JSBSIM][600.0][2] == pytest.approx(82.34, abs=0.3)
     assert math.hypot(*np.subtract(tracks[Model.JSBSIM][600.0][:2], (-40.0, 0.0))) > 70.0
+
+
+@pytest.mark.jsbsim
+def test_jsbsim_zero_wind_reports_are_byte_identical(tmp_path: Path) -> None:
+    short = HEADON.replace("duration_s = 720.0", "duration_s = 60.0")
+    outs = []
+    for name, text in (("still", short), ("calm", _with_wind(short, "speed_kt = 0.0"))):
+        out = tmp_path / name
+        run(_load(tmp_path, text, f"{name}.toml"), out_dir=out, model=Model.JSBSIM)
+        outs.append(out)
+    for f in sorted(p.name for p in outs[0].iterdir()):
+        assert (outs[0] / f).read_bytes() == (outs[1] / f).read_bytes(), f
+
+
+CLIMB = """
+name = "wind-climb"
+duration_s = 600.0
+resolver = "none"
+
+[wind]
+layers = [{ alt_ft = 25000.0, from_deg = 270.0, speed_kt = 30.0 },
+          { alt_ft = 35000.0, from_deg = 0.0, speed_kt = 90.0 }]
+
+[[aircraft]]
+id = "AC1"
+type = "A320"
+x_nm = -40.0
+y_nm = 0.0
+alt_ft = 25000.0
+speed_kt = 430.0
+planned_vs_fpm = 1500.0
+route = [{ x_nm = 60.0, y_nm = 0.0, alt_ft = 35000.0 }]
+"""
+
+
+@pytest.mark.jsbsim
+def test_jsbsim_and_point_mass_agree_climbing_through_layers(tmp_path: Path) -> None:
+    """A climb through a veering, strengthening wind (30 kt from 270 to 90 kt from 360):
+    both stay on the route (the point mass keeps its ground velocity through the shear as
+    the 6-DOF does) and agree within 0.5 NM."""
+    s = _load(tmp_path, CLIMB)
+    tracks = {}
+    for model in (Model.POINTMASS, Model.JSBSIM):
+        out = tmp_path / model.value
+        run(s, out_dir=out, model=model)
+        tracks[model] = _track(out)
+    for t in (120.0, 300.0, 480.0, 600.0):
+        (xp, yp, *_), (xj, yj, *_) = tracks[Model.POINTMASS][t], tracks[Model.JSBSIM][t]
+        assert math.hypot(xp - xj, yp - yj) < 0.5, t
+        assert abs(yp) < 0.1 and abs(yj) < 0.1, t

@@ -13,9 +13,13 @@ a bank angle. Within a cycle, integrated in fixed sub-steps:
 is below 0.3 %).
 
 In wind (:meth:`PointMassDynamics.set_wind`) the point moves with the air mass: heading,
-speed and turn rate are relative to the air, and each sub-step adds the wind at its
-mid-point altitude to the position, so the ground velocity is the air velocity plus the
-wind. The state then reports the wind at each aircraft in ``extra`` (its air data).
+speed and turn rate are relative to the air, and each sub-step adds the wind to the
+position, so the ground velocity is the air velocity plus the wind. The aircraft's inertia
+is the ground's, as the 6-DOF's is: a wind that changes along the path (climbing or
+descending through layers) leaves the ground velocity as it was and changes the air velocity
+(speed and heading relative to the air) by the opposite, which the speed and bank loops then
+fly back; within a cycle the wind of its start altitude is used. The state reports the wind
+at each aircraft in ``extra`` (its air data).
 """
 
 from __future__ import annotations
@@ -98,8 +102,7 @@ class PointMassDynamics:
         inc[1:, :2] *= dt
         np.add(traj[:-1, 2], vz, out=inc[1:, 2])
         inc[1:, 2] *= half_dt
-        if self.wind is not None:
-            self._drift(inc[1:], dt)
+        w_start = None if self.wind is None else self._drift(inc[1:], dt)
         self.pos = np.add.accumulate(inc, axis=0)[-1].T.copy()
         self.heading = heading[-1].copy()
         self.bank, self.speed, self.vz = traj[-1].copy()
@@ -107,21 +110,28 @@ class PointMassDynamics:
         if above.any():
             self.pos[:, 2] = np.where(above, self.ceiling, self.pos[:, 2])
             self.vz = np.where(above, np.minimum(self.vz, 0.0), self.vz)
+        if w_start is not None and self.wind is not None and not self.wind.uniform:
+            self._shear(w_start)
         return self.state()
 
-    def _drift(self, inc: F64, dt: float) -> None:
-        """Add the air mass's motion to the sub-step increments ``inc`` (n_sub, 3, N)."""
+    def _drift(self, inc: F64, dt: float) -> F64:
+        """Add the air mass's motion at the cycle's start altitude to the sub-step
+        increments ``inc`` (n_sub, 3, N); return that wind (N, 2)."""
         assert self.wind is not None
-        if self.wind.uniform:
-            w = self.wind.velocity_mps(self.pos[:, 2])  # (N, 2)
-            inc[:, 0] += w[:, 0] * dt
-            inc[:, 1] += w[:, 1] * dt
-            return
-        # The wind at each sub-step's mid-point altitude.
-        z_mid = self.pos[:, 2] + np.cumsum(inc[:, 2], axis=0) - 0.5 * inc[:, 2]
-        w = self.wind.velocity_mps(z_mid.ravel()).reshape(*z_mid.shape, 2)
-        inc[:, 0] += w[..., 0] * dt
-        inc[:, 1] += w[..., 1] * dt
+        w = self.wind.velocity_mps(self.pos[:, 2])  # (N, 2)
+        inc[:, 0] += w[:, 0] * dt
+        inc[:, 1] += w[:, 1] * dt
+        return w
+
+    def _shear(self, w_start: F64) -> None:
+        """The wind changed from ``w_start`` over the cycle (a new altitude): the ground
+        velocity is kept, the air velocity changes by the opposite."""
+        assert self.wind is not None
+        dw = self.wind.velocity_mps(self.pos[:, 2]) - w_start
+        ve = self.speed * np.sin(self.heading) - dw[:, 0]
+        vn = self.speed * np.cos(self.heading) - dw[:, 1]
+        self.speed = np.sqrt(ve * ve + vn * vn)
+        self.heading = np.mod(np.arctan2(ve, vn), 2.0 * np.pi)
 
     def _headings(self, turn_dt: F64) -> F64:
         """Headings at the start of every sub-step and at the end, ``h[k + 1] =
