@@ -15,6 +15,7 @@ from hypothesis import strategies as st
 
 from acas_fdm import simulation
 from acas_fdm.io import load_scenario
+from acas_fdm.logic.field import Perceived
 from acas_fdm.logic.pairs import dense, from_pairs
 from acas_fdm.logic.params import LogicParams, Resolver
 from acas_fdm.logic.resolve import Avoidance, Plan, Traffic, commands
@@ -255,3 +256,32 @@ def test_sparse_monitor_tracks_only_pairs_that_came_within_range(
     pairs = (tmp_path / "s" / "pairs.csv").read_text().splitlines()
     assert len(pairs) == 1 + 2  # header, the two pairs that met
     assert len((tmp_path / "d" / "pairs.csv").read_text().splitlines()) == 1 + 6
+
+
+@pytest.mark.parametrize("params", SFF_OPTIONS, ids=range(len(SFF_OPTIONS)))
+def test_a_perfect_picture_gives_the_commands_of_the_truth(params: LogicParams) -> None:
+    """Each receiver's own picture of its intruders (surveillance), equal to the truth, gives
+    the truth's commands; a track lost (``valid`` False) is an intruder not seen."""
+    rng = np.random.default_rng(3)
+    runs, n = 2, 12
+    traffic, plan = _traffic(rng, runs, n, 30 * NM)
+    u_max = np.full((runs, n), 2.5)
+    accel, avo = commands(traffic, plan, params, u_max)
+    full = (runs, n, n, 3)
+    picture = Perceived(
+        pos_m=np.broadcast_to(traffic.pos_m[:, None], full).copy(),
+        vel_mps=np.broadcast_to(traffic.vel_mps[:, None], full).copy(),
+        acc_mps2=np.broadcast_to(traffic.acc_mps2[:, None], full).copy(),
+        valid=np.ones((runs, n, n), dtype=bool),
+    )
+    accel_p, avo_p = commands(replace(traffic, perceived=picture), plan, params, u_max)
+    np.testing.assert_allclose(accel_p, accel, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(avo_p.pair_force, avo.pair_force, rtol=0, atol=1e-12)
+    # Receiver 0 of run 0 loses every track but one: it sees that one only.
+    valid = picture.valid.copy()
+    valid[0, 0, 2:] = False
+    lost = replace(picture, pos_m=np.where(valid[..., None], picture.pos_m, np.nan), valid=valid)
+    _, avo_l = commands(replace(traffic, perceived=lost), plan, params, u_max)
+    assert np.isfinite(avo_l.force).all()
+    assert not avo_l.visible[0, 0, 2:].any()
+    np.testing.assert_array_equal(avo_l.visible[0, 0, :2], avo.visible[0, 0, :2])

@@ -55,8 +55,21 @@ class PairParameters:
     tau: F64  # (N, N)
     s: F64  # (N, N)
     s_own_active: B  # (N, N) s comes from s_i (own motion), else from s_j
-    offdiag: B  # (N, N) off the diagonal, or (..., N, K) the slots in use
+    offdiag: B  # (N, N) off the diagonal, or (..., N, K) the slots in use (and tracked)
     layout: Layout
+    vel_oth: F64  # (..., N, K, 3) (or a broadcast view) the intruder's velocity as seen by i
+
+
+@dataclass(frozen=True, slots=True)
+class Perceived:
+    """Each receiver's own picture of the intruders in its pair slots (surveillance: its
+    tracks, not the truth), (..., N, K[, 3]) in the layout's slots. Slots without a track
+    (``valid`` False) are masked out like the diagonal."""
+
+    pos_m: F64
+    vel_mps: F64
+    acc_mps2: F64
+    valid: B
 
 
 def scale_vector(params: LogicParams) -> F64:
@@ -64,21 +77,37 @@ def scale_vector(params: LogicParams) -> F64:
 
 
 def pair_parameters(
-    pos_m: F64, vel_mps: F64, params: LogicParams, layout: Layout | None = None
+    pos_m: F64,
+    vel_mps: F64,
+    params: LogicParams,
+    layout: Layout | None = None,
+    perceived: Perceived | None = None,
 ) -> PairParameters:
     """The three significant parameters (paper 3.1) for every ordered pair of the
-    ``layout`` (default: dense, all pairs)."""
+    ``layout`` (default: dense, all pairs): from the true states of both aircraft, or,
+    with ``perceived``, from each receiver's own picture of its intruders (``pos_m``,
+    ``vel_mps`` then being each aircraft's estimate of its own state)."""
     lay = dense(pos_m.shape[-2]) if layout is None else layout
     dvec = scale_vector(params)
-    r = lay.oth3(pos_m) - pos_m[..., :, None, :]
-    w = lay.oth3(vel_mps) - vel_mps[..., :, None, :]
+    if perceived is None:
+        pos_oth, vel_oth = lay.oth3(pos_m), lay.oth3(vel_mps)
+        offdiag = lay.offdiag
+    else:
+        offdiag = perceived.valid & lay.offdiag
+        ok = offdiag[..., None]
+        pos_oth = np.where(ok, perceived.pos_m, pos_m[..., :, None, :])
+        vel_oth = np.where(ok, perceived.vel_mps, vel_mps[..., :, None, :])
+    r = pos_oth - pos_m[..., :, None, :]
+    w = vel_oth - vel_mps[..., :, None, :]
     dr = r * dvec
     d2 = np.einsum("...ijk,...ijk->...ij", dr, r)
     d = np.sqrt(d2)
     q = np.einsum("...ijk,...ijk->...ij", dr, w)
     p_own = np.einsum("...ijk,...ik->...ij", dr, vel_mps)
-    p_oth = lay.dot_oth(dr, vel_mps)
-    offdiag = lay.offdiag
+    if perceived is None:
+        p_oth = lay.dot_oth(dr, vel_mps)
+    else:
+        p_oth = np.einsum("...ijk,...ijk->...ij", dr, vel_oth)
     with np.errstate(all="ignore"):
         tau = np.where((q < 0.0) & offdiag, -d2 / q, np.inf)
         s_own = np.where((p_own > 0.0) & offdiag, d2 / p_own, np.inf)
@@ -99,6 +128,7 @@ def pair_parameters(
         s_own_active=s_own_active,
         offdiag=offdiag,
         layout=lay,
+        vel_oth=vel_oth,
     )
 
 
@@ -212,7 +242,7 @@ def _gradients(pp: PairParameters, params: LogicParams, vel_mps: F64) -> tuple[F
     g_tau = (two_dr * q - d2 * dw) / (q * q)
     dv = vel_mps * dvec
     dv_own = dv[..., :, None, :]  # broadcast over j
-    dv_oth = pp.layout.oth3(dv)  # the intruder's
+    dv_oth = pp.vel_oth * dvec  # the intruder's
     p_own = np.where(pp.p_own == 0.0, 1.0, pp.p_own)[..., None]
     p_oth = np.where(pp.p_oth == 0.0, -1.0, pp.p_oth)[..., None]
     g_s_own = -(two_dr * p_own - d2 * dv_own) / (p_own * p_own)

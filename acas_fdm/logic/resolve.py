@@ -13,6 +13,7 @@ from acas_fdm.logic import mvp, vo
 from acas_fdm.logic.attractive import attractive_force, desired_vertical_speed
 from acas_fdm.logic.field import (
     PairParameters,
+    Perceived,
     Potential,
     pair_parameters,
     potential,
@@ -45,6 +46,10 @@ class Traffic:
     acc_mps2: F64  # (N, 3)
     cooperative: B  # (N,) equipped with the same logic
     address: I64  # (N,) 24-bit addresses
+    # Each receiver's own tracks of its intruders (surveillance, in the pair layout's
+    # slots); None: every aircraft sees the truth. With it, pos/vel/acc above are each
+    # aircraft's estimate of its own state.
+    perceived: Perceived | None = None
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -110,7 +115,7 @@ def avoidance(
     pos, vel = traffic.pos_m, traffic.vel_mps
     lay = dense(pos.shape[-2]) if layout is None else layout
     pair_shape = (*pos.shape[:-1], lay.k)  # (..., N, K)
-    pp = pair_parameters(pos, vel, params, lay)
+    pp = pair_parameters(pos, vel, params, lay, traffic.perceived)
     visible = _visible(pp.r, params, pp.offdiag, range_m)
     eta_scale = np.where(lay.oth(traffic.cooperative), 1.0, params.passive_factor)
     eta_scale = np.broadcast_to(eta_scale, pair_shape)
@@ -151,6 +156,8 @@ def avoidance(
             traffic.address,
             params,
             lay,
+            None if traffic.perceived is None else pp.vel_oth,
+            None if traffic.perceived is None else traffic.perceived.acc_mps2,
         )
         unit, mode, level_speed = dirs.unit, dirs.mode, dirs.level_speed_mps
         if params.repulsive_blend_rad != 0.0 or params.adaptive_blend_rad != 0.0:
@@ -162,7 +169,7 @@ def avoidance(
             flee = np.where(norm > 1e-9, flee / np.where(norm > 1e-9, norm, 1.0), 0.0)
             angle = np.full(pair_shape, params.repulsive_blend_rad)
             if params.adaptive_blend_rad != 0.0:
-                mean = vel[..., :, None, :2] + lay.oth3(vel)[..., :2]
+                mean = vel[..., :, None, :2] + pp.vel_oth[..., :2]
                 mnorm = np.linalg.norm(mean, axis=-1)
                 lh = unit[..., :2]
                 align = np.abs(np.einsum("...ijk,...ijk->...ij", lh, mean)) / np.where(
@@ -354,7 +361,7 @@ def baseline(
     volumes), the baseline's change as ``force`` / ``pair_force``, and as the pair's
     "potential" ``u`` the acceleration it demands for that intruder (the reports' threat
     column). None of the force fields' extras (hold, split, vertical band) applies."""
-    pp = pair_parameters(traffic.pos_m, traffic.vel_mps, params)
+    pp = pair_parameters(traffic.pos_m, traffic.vel_mps, params, None, traffic.perceived)
     visible = _visible(pp.r, params, pp.offdiag, range_m)
     # The velocity the plan asks for: the attraction's target, before its cap.
     full = attractive_force(
@@ -477,7 +484,8 @@ def _level_pairs(pp: PairParameters, vel_mps: F64) -> PairParameters:
     what does not depend on the velocities (r, D r, d)."""
     vh = vel_mps.copy()
     vh[..., 2] = 0.0
-    vh_oth = pp.layout.oth3(vh)
+    vh_oth = pp.vel_oth.copy()
+    vh_oth[..., 2] = 0.0
     w = vh_oth - vh[..., :, None, :]
     rx, ry = pp.r[..., 0], pp.r[..., 1]
     q = rx * w[..., 0] + ry * w[..., 1]  # r^T D w with w_z = 0

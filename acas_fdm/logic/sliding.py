@@ -100,10 +100,14 @@ def sliding_directions(
     address: I64,
     params: LogicParams,
     layout: Layout | None = None,
+    vel_oth: F64 | None = None,
+    acc_oth: F64 | None = None,
 ) -> Directions:
     """Unit sliding direction of every pair; ``normal`` (N, K, 3) is the unit gradient of
     the dominating potential, ``r`` (N, K, 3) the relative positions, ``cooperative`` the
-    equipage per aircraft, ``layout`` the pair slots (default dense)."""
+    equipage per aircraft, ``layout`` the pair slots (default dense); ``vel_oth``,
+    ``acc_oth`` (..., N, K, 3): each receiver's picture of its intruders' velocity and
+    acceleration, if not the truth (surveillance)."""
     lay = dense(vel_mps.shape[-2]) if layout is None else layout
     pair_shape = normal.shape[:-1]  # (..., N, K)
     ez = np.array([0.0, 0.0, 1.0])
@@ -126,7 +130,13 @@ def sliding_directions(
     sv = signing_vectors(vel_mps, acc_mps2, params)
     sv_h = sv.copy()
     sv_h[..., 2] = 0.0
-    rel_h = sv_h[..., :, None, :] - lay.oth3(sv_h)  # i minus j
+    if vel_oth is None or acc_oth is None:
+        sv_oth = lay.oth3(sv)
+    else:
+        sv_oth = signing_vectors(vel_oth, acc_oth, params)
+    sv_oth_h = sv_oth.copy()
+    sv_oth_h[..., 2] = 0.0
+    rel_h = sv_h[..., :, None, :] - sv_oth_h  # i minus j
     hv = np.where(coop[..., None], rel_h, sv_h[..., :, None, :])
     proj = np.einsum("...ijk,...ijk->...ij", l_hat, hv)
     hv_norm = _norm(hv)
@@ -154,7 +164,8 @@ def sliding_directions(
     if params.sign_by is SignBy.LOS_RIGHT:
         h_sign = np.where(coop, 1.0, h_sign)
     if params.sign_by is SignBy.MISS or params.passive_by_miss:
-        m_sign, m_tie = _miss_signs(l_hat, r, vel_mps, tie_sign, params, lay)
+        w = (lay.oth3(vel_mps) if vel_oth is None else vel_oth) - vel_mps[..., :, None, :]
+        m_sign, m_tie = _miss_signs(l_hat, r, w, tie_sign, params)
         by_miss = True if params.sign_by is SignBy.MISS else ~coop
         h_sign = np.where(by_miss, m_sign, h_sign)
         tie = np.where(by_miss, m_tie, tie)
@@ -172,13 +183,15 @@ def sliding_directions(
     # Within a metre of the other's level counts as towards it (crossing through it),
     # so that rounding of the altitudes never flips the rule.
     level = np.abs(dz) <= 1.0
-    vz_own, vz_oth = vz[..., :, None], lay.oth(vz)
+    vz_oth = lay.oth(vz) if vel_oth is None else vel_oth[..., 2]
+    vz_own = vz[..., :, None]
     toward_own = ((vz_own * dz > 0.0) | level) & (np.abs(vz_own) > thr)
     toward_oth = ((vz_oth * (-dz) > 0.0) | level) & (np.abs(vz_oth) > thr)
     szv = sv[..., 2]
     s_own = _sign(szv)[..., :, None]
-    s_oth = lay.oth(_sign(szv))
-    s_rel = _sign(szv[..., :, None] - lay.oth(szv))
+    szv_oth = sv_oth[..., 2]
+    s_oth = _sign(szv_oth)
+    s_rel = _sign(szv[..., :, None] - szv_oth)
     if params.level_off is LevelOff.TANGENT:
         pez = ez - normal[..., 2:3] * normal
         pez_hat, pez_norm = _unit(pez)
@@ -202,7 +215,7 @@ def sliding_directions(
     # climbing threshold itself (else it becomes a climber towards the aircraft beyond
     # it, and so on down a cascade); both sides compute the same cap.
     room_own = np.maximum(thr - avz[..., :, None], 0.0)  # (N, N) or (N, 1): i's room
-    avz_oth = lay.oth(avz)
+    avz_oth = np.abs(vz_oth)
     room_oth = np.maximum(thr - avz_oth, 0.0)  # j's room
     level_speed = np.where(
         toward_own & toward_oth,
@@ -218,15 +231,13 @@ def sliding_directions(
     return Directions(unit=unit, mode=mode.astype(np.int64), level_speed_mps=level_speed)
 
 
-def _miss_signs(
-    l_hat: F64, r: F64, vel_mps: F64, tie_sign: F64, params: LogicParams, lay: Layout
-) -> tuple[F64, B]:
+def _miss_signs(l_hat: F64, r: F64, w: F64, tie_sign: F64, params: LogicParams) -> tuple[F64, B]:
     """(N, N) sign of ``l`` that moves own aircraft i away from where j will be, relative
     to i, at their horizontal closest point of approach (straight-line prediction; now if
     they are parting), and where that is a tie (the predicted miss is within
     ``tie_tolerance`` of along the line of ``l``'s normal, or under a metre): there the
     tie-break ``tie_sign`` decides. Odd in (i, j): ``m`` and ``l`` both change sign."""
-    w = lay.oth3(vel_mps) - vel_mps[..., :, None, :]  # v_j - v_i
+    # w: v_j - v_i
     rx, ry, wx, wy = r[..., 0], r[..., 1], w[..., 0], w[..., 1]
     ww = wx * wx + wy * wy
     t_cpa = np.maximum(-(rx * wx + ry * wy) / np.where(ww > 1e-12, ww, 1.0), 0.0)
