@@ -414,3 +414,23 @@ def test_jsbsim_and_point_mass_agree_climbing_through_layers(tmp_path: Path) -> 
         (xp, yp, *_), (xj, yj, *_) = tracks[Model.POINTMASS][t], tracks[Model.JSBSIM][t]
         assert math.hypot(xp - xj, yp - yj) < 0.5, t
         assert abs(yp) < 0.1 and abs(yj) < 0.1, t
+
+
+def test_wind_direction_sweep_loads_and_needs_a_base_wind(tmp_path: Path) -> None:
+    from acas_fdm.io.sweep_file import load_sweep
+
+    spec = load_sweep(SCENARIOS / "wind-directions.toml")
+    (param,) = spec.params
+    assert param.path == "wind.from_deg" and len(param.values) == 8
+    (tmp_path / "headon.toml").write_text(HEADON)
+    bad = tmp_path / "sweep.toml"
+    bad.write_text(
+        '[sweep]\nname = "w"\nbase = "headon.toml"\n[sweep.vary]\n"wind.from_deg" = [0.0, 90.0]\n'
+    )
+    with pytest.raises(InputError, match="unknown key path"):
+        load_sweep(bad)
+
+
+def test_shipped_headon_in_wind_flies_in_wind() -> None:
+    s = load_scenario(SCENARIOS / "headon-wind.toml")
+    assert s.wind == Wind.constant(225.0 * DEG, 60.0 * KT)

@@ -25,7 +25,8 @@ Format (every key of ``[sweep]`` but ``base``/the inline scenario is optional)::
 
 Unquoted dotted keys (``generator.n = [...]``) mean the same as quoted ones. Varied key paths:
 ``duration_s``, ``cycle_s``, ``reference.<key>``, ``generator.<key>`` (not ``kind``) and
-``logic.<key>`` (any key ``[logic]`` accepts); a generator key's values may be
+``logic.<key>`` (any key ``[logic]`` accepts), ``wind.from_deg`` and ``wind.speed_kt``
+(when the base has a uniform ``[wind]``); a generator key's values may be
 distribution tables (``"generator.hmd_nm" = [{ min = 0.0, max = 0.5 }, { min = 0.0, max = 3.0 }]``).
 Every value is checked by the scenario
 validator; errors name the sweep file and the key path (``sweep.vary."logic.range_nm"[3]``).
@@ -241,6 +242,9 @@ def _allowed_paths(base: Mapping[str, Any]) -> list[str]:
         keys = GENERATOR_KEYS.get(str(gen.get("kind")), ())
         paths += [f"generator.{k}" for k in keys if k != "kind"]
     paths += [f"logic.{k}" for k in logic_keys()]
+    wind = base.get("wind")
+    if isinstance(wind, dict) and "layers" not in wind:
+        paths += ["wind.from_deg", "wind.speed_kt"]  # the base's uniform wind
     return paths
 
 
