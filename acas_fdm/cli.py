@@ -150,6 +150,7 @@ def _validate(args: argparse.Namespace) -> int:
         print(
             f"{f}: ok: {s.name}, {s.n} aircraft, {s.duration_s:g} s in cycles of {s.cycle_s:g} s, "
             f"model {s.model.value}, resolver {s.logic.resolver.value}"
+            + (f", wind {s.wind.describe()}" if s.wind is not None else "")
             + (f"; {s.notes}" if s.notes else "")
         )
         if args.dump is not None:

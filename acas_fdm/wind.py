@@ -76,9 +76,16 @@ class Wind:
             return out
         return np.stack([np.interp(h, alt, east), np.interp(h, alt, north)], axis=-1)
 
-    @property
-    def calm(self) -> bool:
-        return all(x.speed_mps == 0.0 for x in self.layers)
+    def describe(self) -> str:
+        """``60 kt from 225 deg``, or the layers, lowest first."""
+        from acas_fdm.units import DEG, FT, KT
+
+        def one(x: WindLayer) -> str:
+            return f"{x.speed_mps / KT:g} kt from {x.from_rad / DEG:g} deg"
+
+        if self.uniform:
+            return one(self.layers[0])
+        return "; ".join(f"{one(x)} at {x.alt_m / FT:g} ft" for x in self.layers)
 
 
 def air_data_wind(state: FleetState) -> F64 | None:
