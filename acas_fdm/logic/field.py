@@ -261,12 +261,14 @@ def potential(
     u_max_mps2: F64,
     visible: B,
     range_m: F64 | None = None,
+    gradients: bool = True,
 ) -> Potential:
     """U_ij (saturated at own ``u_max_mps2`` (N,)) and the gradient of its dominating
     term. Invisible pairs (beyond the range) have U = 0. ``range_m``: the detection range
-    of each run of a batch (default ``params.range_m``)."""
+    of each run of a batch (default ``params.range_m``). ``gradients`` False: the values
+    only (``grad`` and ``normal`` then hold no slot)."""
     with np.errstate(all="ignore"):
-        return _potential(pp, params, vel_mps, eta_scale, u_max_mps2, visible, range_m)
+        return _potential(pp, params, vel_mps, eta_scale, u_max_mps2, visible, range_m, gradients)
 
 
 def _potential(
@@ -277,6 +279,7 @@ def _potential(
     u_max_mps2: F64,
     visible: B,
     range_m: F64 | None,
+    gradients: bool = True,
 ) -> Potential:
     """:func:`potential`, floating-point errors ignored by the caller."""
     p_all = stacked(pp)
@@ -288,6 +291,9 @@ def _potential(
     u_raw = _pick(is_tau, is_s, terms)
     u_raw = np.where(visible, u_raw, 0.0)
     u = np.minimum(u_raw, u_max_mps2[..., :, None])
+    if not gradients:
+        empty = np.zeros((*u.shape[:-1], 0, 3))
+        return Potential(u=u, u_raw=u_raw, dominant=dom, grad=empty, normal=empty, active=u > 0.0)
     g_tau, g_s, g_d = _gradients(pp, params, vel_mps)
     g_p = np.where(is_tau, g_tau, np.where(is_s, g_s, g_d))
     # Where a guarded denominator still overflowed, fall back on the distance gradient.

@@ -20,7 +20,7 @@ from acas_fdm.logic.field import (
     potential_terms,
     scale_vector,
 )
-from acas_fdm.logic.pairs import Layout, dense
+from acas_fdm.logic.pairs import G, Layout, dense
 from acas_fdm.logic.params import LevelOff, LogicParams, Resolver, Saturation
 from acas_fdm.logic.sliding import (
     MODE_LEVEL_OFF,
@@ -119,7 +119,11 @@ def avoidance(
     visible = _visible(pp.r, params, pp.offdiag, range_m)
     eta_scale = np.where(lay.oth(traffic.cooperative), 1.0, params.passive_factor)
     eta_scale = np.broadcast_to(eta_scale, pair_shape)
-    pot = potential(pp, params, vel, eta_scale, u_max_mps2, visible, range_m)
+    # A sparse layout computes the directions at the avoiding pairs only (compacted): the
+    # other pairs' forces are 0 whatever their direction, and each pair's numbers are its
+    # own, so the commands are the same.
+    compact = not lay.dense and traffic.perceived is None
+    pot = potential(pp, params, vel, eta_scale, u_max_mps2, visible, range_m, not compact)
     avoiding = pot.active & traffic.cooperative[..., :, None]
     if params.ignore_diverging:
         # Diverging beyond rounding: q > guard * d * |D w| (a tangent pair at closest
@@ -129,9 +133,11 @@ def avoidance(
     fade = release(pp, pp, pot.u_raw, visible, params)
     if fade is not None:
         avoiding &= fade > 0.0
-    level_speed = np.zeros(pair_shape)
     if not avoiding.any():
         # Nobody avoids: every pair force is zero whatever its direction.
+        if compact:
+            zeros = np.zeros((*pair_shape, 3))
+            pot = replace(pot, grad=zeros, normal=zeros)
         return Avoidance(
             force=np.zeros(pos.shape),
             pair_force=np.zeros((*pair_shape, 3)),
@@ -140,6 +146,59 @@ def avoidance(
             potential=pot,
             visible=visible,
         )
+    if not compact:
+        pair_force, mode = _pair_forces(
+            pp, pot, lay, traffic, params, u_max_mps2, avoiding, fade, pair_shape
+        )
+        force = pair_force.sum(axis=-2)  # over the intruders j of each own aircraft i
+    else:
+        sub, order = lay.compact(avoiding)
+        shape = sub.valid.shape if sub.valid is not None else pair_shape
+
+        def take(x: NDArray[G]) -> NDArray[G]:
+            return np.take_along_axis(np.broadcast_to(x, pair_shape), order, axis=-1)
+
+        pp_c = pair_parameters(pos, vel, params, sub)
+        vis_c = take(visible) & sub.offdiag
+        pot_c = potential(pp_c, params, vel, take(eta_scale), u_max_mps2, vis_c, range_m)
+        fade_c = None if fade is None else take(fade)
+        force_c, mode_c = _pair_forces(
+            pp_c, pot_c, sub, traffic, params, u_max_mps2, sub.offdiag, fade_c, shape
+        )
+        force = force_c.sum(axis=-2)  # the same terms in the same order, without the zeros
+        at3 = np.broadcast_to(order[..., None], (*shape, 3))
+        pair_force = np.zeros((*pair_shape, 3))
+        np.put_along_axis(pair_force, at3, force_c, axis=-2)
+        mode = np.full(pair_shape, MODE_NONE, dtype=np.int64)
+        np.put_along_axis(mode, order, mode_c, axis=-1)
+        normal, grad = np.zeros((*pair_shape, 3)), np.zeros((*pair_shape, 3))
+        np.put_along_axis(normal, at3, pot_c.normal, axis=-2)
+        np.put_along_axis(grad, at3, pot_c.grad, axis=-2)
+        pot = replace(pot, normal=normal, grad=grad)
+    if params.saturation in (Saturation.SUM, Saturation.URGENCY):
+        norm = _norm3(force)[..., None]
+        cap = u_max_mps2[..., None]
+        force = np.where(norm > cap, force * cap / np.where(norm > 0.0, norm, 1.0), force)
+    return Avoidance(
+        force=force, pair_force=pair_force, mode=mode, pairs=pp, potential=pot, visible=visible
+    )
+
+
+def _pair_forces(
+    pp: PairParameters,
+    pot: Potential,
+    lay: Layout,
+    traffic: Traffic,
+    params: LogicParams,
+    u_max_mps2: F64,
+    avoiding: B,
+    fade: F64 | None,
+    pair_shape: tuple[int, ...],
+) -> tuple[F64, I64]:
+    """The force on each own aircraft due to each intruder of its slots, and its mode
+    (``MODE_NONE`` where it does not avoid)."""
+    vel = traffic.vel_mps
+    level_speed = np.zeros(pair_shape)
     if params.resolver is Resolver.NONE:
         unit = np.zeros((*pair_shape, 3))
         mode = np.full(pair_shape, MODE_NONE, dtype=np.int64)
@@ -196,15 +255,7 @@ def avoidance(
     if fade is not None:
         magnitude = magnitude * fade
     pair_force = np.where(avoiding[..., None], unit * magnitude[..., None], 0.0)
-    mode = np.where(avoiding, mode, MODE_NONE)
-    force = pair_force.sum(axis=-2)  # over the intruders j of each own aircraft i
-    if params.saturation in (Saturation.SUM, Saturation.URGENCY):
-        norm = _norm3(force)[..., None]
-        cap = u_max_mps2[..., None]
-        force = np.where(norm > cap, force * cap / np.where(norm > 0.0, norm, 1.0), force)
-    return Avoidance(
-        force=force, pair_force=pair_force, mode=mode, pairs=pp, potential=pot, visible=visible
-    )
+    return pair_force, np.where(avoiding, mode, MODE_NONE)
 
 
 def release(
