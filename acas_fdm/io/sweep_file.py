@@ -26,7 +26,12 @@ Format (every key of ``[sweep]`` but ``base``/the inline scenario is optional)::
 Unquoted dotted keys (``generator.n = [...]``) mean the same as quoted ones. Varied key paths:
 ``duration_s``, ``cycle_s``, ``reference.<key>``, ``generator.<key>`` (not ``kind``) and
 ``logic.<key>`` (any key ``[logic]`` accepts), ``wind.from_deg`` and ``wind.speed_kt``
-(when the base has a uniform ``[wind]``); a generator key's values may be
+(when the base has a uniform ``[wind]``), ``surveillance.<key>`` (any key ``[surveillance]``
+accepts) and ``surveillance`` itself, whose values are whole ``[surveillance]`` tables
+replacing the base's (``{}`` is perfect): surveillance quality is an axis of paired values
+(NACp 8 with NACv 2, no errors at all), and ``surveillance.latency_s`` or
+``surveillance.drop_probability`` varied beside it apply over each table (scenarios/
+surveillance-encounters.toml); a generator key's values may be
 distribution tables (``"generator.hmd_nm" = [{ min = 0.0, max = 0.5 }, { min = 0.0, max = 3.0 }]``).
 Every value is checked by the scenario
 validator; errors name the sweep file and the key path (``sweep.vary."logic.range_nm"[3]``).
@@ -42,7 +47,12 @@ from pathlib import Path
 from typing import Any
 
 from acas_fdm.errors import InputError
-from acas_fdm.io.scenario_file import GENERATOR_KEYS, logic_keys, parse_scenario
+from acas_fdm.io.scenario_file import (
+    GENERATOR_KEYS,
+    SURVEILLANCE_KEYS,
+    logic_keys,
+    parse_scenario,
+)
 from acas_fdm.logic.params import Resolver
 from acas_fdm.scenario import Model
 from acas_fdm.tomlfile import read_toml
@@ -177,8 +187,11 @@ def _apply(
     doc = copy.deepcopy(dict(base))
     for key, value in overrides.items():
         _set_path(doc, f"logic.{key}", value)
-    for p, v in zip(params, combo, strict=True):
-        _set_path(doc, p.path, v)
+    # Whole tables first (``surveillance``), then the keys within them; values copied, so
+    # that a key set over a table never changes the table of another run.
+    order = sorted(range(len(params)), key=lambda k: params[k].path.count("."))
+    for k in order:
+        _set_path(doc, params[k].path, copy.deepcopy(combo[k]))
     return doc
 
 
@@ -245,6 +258,7 @@ def _allowed_paths(base: Mapping[str, Any]) -> list[str]:
     wind = base.get("wind")
     if isinstance(wind, dict) and "layers" not in wind:
         paths += ["wind.from_deg", "wind.speed_kt"]  # the base's uniform wind
+    paths += ["surveillance", *(f"surveillance.{k}" for k in SURVEILLANCE_KEYS)]
     return paths
 
 
@@ -406,7 +420,9 @@ def parse_sweep(data: Mapping[str, Any], source: Path, base_dir: Path | None = N
         if len({format_value(v) for v in values}) != len(values):
             raise InputError(source, where, "duplicate values")
         for i, v in enumerate(values):
-            table_ok = isinstance(v, dict) and path.startswith("generator.")
+            table_ok = isinstance(v, dict) and (
+                path.startswith("generator.") or path == "surveillance"
+            )
             if not isinstance(v, int | float | str | bool) and not table_ok:
                 raise InputError(source, f"{where}[{i}]", f"expected a single value, got {v!r}")
             try:
