@@ -28,6 +28,7 @@ from acas_fdm.guidance import EnvelopeArrays, GuidanceParams, setpoints
 from acas_fdm.io.reports import EVENT_COLUMNS, EXTRA_COLUMNS, ReportWriter, fmt
 from acas_fdm.logic.field import PairParameters, Perceived, pair_parameters
 from acas_fdm.logic.pairs import Layout
+from acas_fdm.logic.attractive import attraction_direction
 from acas_fdm.logic.params import LogicParams, Resolver
 from acas_fdm.logic.resolve import Plan, Traffic, commands
 from acas_fdm.logic.sliding import MODE_NAMES
@@ -42,7 +43,7 @@ from acas_fdm.surveillance import (
     vertical_sense,
 )
 from acas_fdm.units import FPM, FT, KT, NM
-from acas_fdm.wind import Wind, air_velocity, plan_over_ground
+from acas_fdm.wind import Wind, air_data_wind, air_velocity, ground_speed_for_airspeed
 
 F64 = NDArray[np.float64]
 
@@ -196,6 +197,25 @@ def batch_key(scenario: Scenario, model: Model | None = None) -> tuple[object, .
         replace(scenario.logic, range_m=0.0),
         scenario.wind,
     )
+
+
+def plan_over_ground(plan: Plan, state: FleetState, params: LogicParams) -> Plan:
+    """The plan with its speeds turned into the ground speeds that fly the planned true
+    airspeed along the attraction's course in the wind the aircraft measure (the route is
+    flown over the ground, the logic works in the ground frame). No wind: ``plan``."""
+    wind = air_data_wind(state)
+    if wind is None:
+        return plan
+    direction = attraction_direction(
+        state.pos_m,
+        state.vel_mps,
+        plan.target_m,
+        plan.has_target,
+        params,
+        plan.leg_start_m,
+    )
+    gs = ground_speed_for_airspeed(direction, np.asarray(plan.speed_mps, dtype=float), wind)
+    return replace(plan, speed_mps=gs)
 
 
 # The pair layouts (logic/pairs.py): the logic's neighbour lists beat its all-pairs arrays

@@ -19,17 +19,12 @@ from there: with no wind set the keys are absent and nothing changes.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
-from typing import TYPE_CHECKING
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
 from acas_fdm.dynamics.base import FleetState
-
-if TYPE_CHECKING:
-    from acas_fdm.logic.params import LogicParams
-    from acas_fdm.logic.resolve import Plan
 
 F64 = NDArray[np.float64]
 
@@ -117,24 +112,3 @@ def ground_speed_for_airspeed(direction: F64, tas_mps: F64, wind_mps: F64) -> F6
     w2 = wind_mps[:, 0] * wind_mps[:, 0] + wind_mps[:, 1] * wind_mps[:, 1]
     disc = tas_mps * tas_mps - w2 + along * along
     return np.maximum(along + np.sqrt(np.maximum(disc, 0.0)), 0.0)
-
-
-def plan_over_ground(plan: Plan, state: FleetState, params: LogicParams) -> Plan:
-    """The plan with its speeds turned into the ground speeds that fly the planned true
-    airspeed along the attraction's course in the wind the aircraft measure (the route is
-    flown over the ground, the logic works in the ground frame). No wind: ``plan``."""
-    wind = air_data_wind(state)
-    if wind is None:
-        return plan
-    from acas_fdm.logic.attractive import attraction_direction
-
-    direction = attraction_direction(
-        state.pos_m,
-        state.vel_mps,
-        plan.target_m,
-        plan.has_target,
-        params,
-        plan.leg_start_m,
-    )
-    gs = ground_speed_for_airspeed(direction, np.asarray(plan.speed_mps, dtype=float), wind)
-    return replace(plan, speed_mps=gs)

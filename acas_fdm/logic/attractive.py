@@ -38,7 +38,7 @@ def attractive_force(
 ) -> F64:
     """(N, 3) attractive acceleration. ``target_m`` (N, 3) is the next waypoint (its
     altitude is the target altitude even when ``has_target`` is False). ``speed_mps`` is
-    the ground speed wanted along the course (in wind, :func:`acas_fdm.wind.plan_over_ground`
+    the ground speed wanted along the course (in wind, :func:`acas_fdm.simulation.plan_over_ground`
     makes it the one that flies the planned true airspeed)."""
     vh = vel_mps[..., :2]
     direction = attraction_direction(pos_m, vel_mps, target_m, has_target, params, leg_start_m)
