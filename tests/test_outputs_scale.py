@@ -5,15 +5,24 @@ small traffic-generator scenario (50 aircraft, 120 s, point mass)."""
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pyarrow.parquet as pq
 import pytest
 
 from acas_fdm.cli import main
 from acas_fdm.io import load_scenario
-from acas_fdm.io.reports import EVENT_COLUMNS, TRAJECTORY_COLUMNS, ReportWriter, read_table
+from acas_fdm.io.reports import (
+    EVENT_COLUMNS,
+    TRAJECTORY_COLUMNS,
+    ReportWriter,
+    fmt,
+    fmt_column,
+    read_table,
+)
 from acas_fdm.scenario import OutputOptions, ReportFormat
 from acas_fdm.simulation import run
 
@@ -221,3 +230,25 @@ def test_parquet_with_replays_is_a_one_line_error(
     args = ["fly", str(src), "--out", str(tmp_path / "o"), "--format", "parquet", "--acmi"]
     assert main(args) == 2
     _one_line(capsys, "--acmi", "parquet")
+
+
+def test_fmt_column_is_fmt_elementwise() -> None:
+    rng = np.random.default_rng(0)
+    values = rng.normal(size=20_000) * 10.0 ** rng.integers(-9, 7, 20_000)
+    values[:8] = [0.0, -0.0, -1e-12, math.nan, math.inf, -math.inf, 0.0005, -0.0005]
+    for digits in (0, 1, 2, 3, 4, 6, 7):
+        assert fmt_column(values, digits) == [fmt(v, digits) for v in values]
+
+
+def test_parquet_floats_are_the_csv_strings_parsed(tmp_path: Path) -> None:
+    rng = np.random.default_rng(1)
+    values = rng.normal(size=3000) * 10.0 ** rng.integers(-6, 6, 3000)
+    values[::7] = math.nan
+    cells = fmt_column(values, 6)
+    w = ReportWriter(tmp_path, [], OutputOptions(format=ReportFormat.PARQUET), 1.0)
+    row = ["0.0", "AC1", *["0.0"] * 19, "none", "0"]
+    w.trajectory_rows([[*row[:2], c, *row[3:]] for c in cells])
+    w.close()
+    got = pq.read_table(tmp_path / "trajectory.parquet").column("x_nm").to_numpy()
+    want = np.array([float(c) if c else math.nan for c in cells])
+    assert np.array_equal(got.view(np.int64), want.view(np.int64))  # bit for bit, NaN too

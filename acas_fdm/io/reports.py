@@ -27,6 +27,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
 
+import numpy as np
+
 from acas_fdm.scenario import OutputOptions, ReportFormat
 
 if TYPE_CHECKING:
@@ -95,6 +97,13 @@ def fmt(x: Any, digits: int = 3) -> str:
     return "0." + "0" * digits if s == "-0." + "0" * digits else s
 
 
+def fmt_column(values: Any, digits: int = 3) -> list[str]:
+    """:func:`fmt` of every element of a float array, at once (the same strings)."""
+    out = list(map(f"%.{digits}f".__mod__, np.asarray(values, dtype=float).tolist()))
+    neg_zero, zero = "-0." + "0" * digits, "0." + "0" * digits  # as fmt (never at 0 digits)
+    return ["" if x == "nan" else zero if x == neg_zero else x for x in out]
+
+
 class _CsvTable:
     """A CSV file written row by row, flushed after each call."""
 
@@ -133,6 +142,8 @@ class _ParquetTable:
     def rows(self, rows: list[list[str]]) -> None:
         if not rows:
             return
+        import pyarrow.compute as pc
+
         pa = self._pa
         arrays = []
         for j, (name, typ) in enumerate(zip(self.schema.names, self.schema.types, strict=True)):
@@ -141,8 +152,11 @@ class _ParquetTable:
                 arrays.append(pa.array(cells, type=typ))
             elif name in INT_COLUMNS:
                 arrays.append(pa.array([int(x) for x in cells], type=typ))
-            else:
-                arrays.append(pa.array([float(x) if x else math.nan for x in cells], type=typ))
+            else:  # Arrow's parser rounds as float() does (tested bit for bit)
+                text = pa.array(cells, type=pa.string())
+                blank = pc.equal(text, "")
+                text = pc.if_else(blank, pa.scalar(None, pa.string()), text)
+                arrays.append(pc.fill_null(pc.cast(text, typ), math.nan))
         self._pending.append(pa.RecordBatch.from_arrays(arrays, schema=self.schema))
         self._pending_rows += len(rows)
         if self._pending_rows >= self._row_group_rows:
