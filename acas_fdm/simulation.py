@@ -26,6 +26,9 @@ from acas_fdm.dynamics.base import BatchDynamics, Dynamics, FleetState, InitialS
 from acas_fdm.geo import LocalFrame
 from acas_fdm.guidance import EnvelopeArrays, GuidanceParams, setpoints
 from acas_fdm.io.reports import EVENT_COLUMNS, EXTRA_COLUMNS, ReportWriter, fmt, fmt_column
+from acas_fdm.logic.field import PairParameters, Perceived, pair_parameters
+from acas_fdm.logic.pairs import Layout
+from acas_fdm.logic.attractive import attraction_direction
 from acas_fdm.logic.params import LogicParams, Resolver
 from acas_fdm.logic.resolve import Plan, Traffic, commands
 from acas_fdm.logic.sliding import MODE_NAMES
@@ -33,8 +36,14 @@ from acas_fdm.monitor import Event, ManoeuvreMonitor, SeparationMonitor
 from acas_fdm.neighbours import layout_within
 from acas_fdm.routes import Routes
 from acas_fdm.scenario import Equipage, Model, Scenario
+from acas_fdm.surveillance import (
+    Surveillance,
+    horizontal_sense,
+    incompatible_senses,
+    vertical_sense,
+)
 from acas_fdm.units import FPM, FT, KT, NM
-from acas_fdm.wind import Wind, air_velocity, plan_over_ground
+from acas_fdm.wind import Wind, air_data_wind, air_velocity, ground_speed_for_airspeed
 
 F64 = NDArray[np.float64]
 
@@ -87,6 +96,14 @@ class RunResult:
     conflict_pairs: int
     min_sep_nm: float  # min horizontal separation while vertically within v0
     min_h_2v0_nm: float = float("inf")  # min horizontal separation while within 2 v0
+    # Symmetry under noise: cooperative pairs whose two aircraft chose incompatible
+    # manoeuvres at some cycle (_Incompatibility: both turning the same way in the world,
+    # towards where the other goes; or both climbing, both descending), in the horizontal
+    # plane, the vertical, either; and the pair-cycles of either.
+    incompatible_pairs: int = 0
+    incompatible_h_pairs: int = 0
+    incompatible_v_pairs: int = 0
+    incompatible_cycles: int = 0
     weight: float = 1.0  # the scenario's (encounter sets)
     aircraft: list[AircraftSummary] = field(default_factory=list)
     events: list[Event] = field(default_factory=list)
@@ -170,7 +187,9 @@ def batch_key(scenario: Scenario, model: Model | None = None) -> tuple[object, .
     number of aircraft, cycle, wind and logic parameters but the detection range (routes of any
     length: shorter ones are padded, and padding changes no run's arithmetic).
     They may differ in the range, the duration, the aircraft (types, start states,
-    routes, equipage, addresses), the seed and the reference point."""
+    routes, equipage, addresses), the seed, the reference point and the surveillance (a
+    batch's :class:`~acas_fdm.surveillance.Surveillance` gives each run the numbers it gets
+    alone, and a perfect picture in the logic gives the truth's commands bit for bit)."""
     return (
         (model or scenario.model).value,
         scenario.n,
@@ -178,6 +197,25 @@ def batch_key(scenario: Scenario, model: Model | None = None) -> tuple[object, .
         replace(scenario.logic, range_m=0.0),
         scenario.wind,
     )
+
+
+def plan_over_ground(plan: Plan, state: FleetState, params: LogicParams) -> Plan:
+    """The plan with its speeds turned into the ground speeds that fly the planned true
+    airspeed along the attraction's course in the wind the aircraft measure (the route is
+    flown over the ground, the logic works in the ground frame). No wind: ``plan``."""
+    wind = air_data_wind(state)
+    if wind is None:
+        return plan
+    direction = attraction_direction(
+        state.pos_m,
+        state.vel_mps,
+        plan.target_m,
+        plan.has_target,
+        params,
+        plan.leg_start_m,
+    )
+    gs = ground_speed_for_airspeed(direction, np.asarray(plan.speed_mps, dtype=float), wind)
+    return replace(plan, speed_mps=gs)
 
 
 # The pair layouts (logic/pairs.py): the logic's neighbour lists beat its all-pairs arrays
@@ -190,12 +228,20 @@ SPARSE_MONITOR_MIN_N = 400
 MAX_GROUND_SPEED_MPS = 420.0
 
 
-def pair_layouts(n: int, params: LogicParams, range_m: F64, cycle_s: float) -> tuple[bool, bool]:
+def pair_layouts(
+    n: int, params: LogicParams, range_m: F64, cycle_s: float, surveillance: bool = False
+) -> tuple[bool, bool]:
     """Whether the logic and the separation monitor use sparse pair layouts: the logic from
     ``SPARSE_LOGIC_MIN_N`` aircraft (the force fields and ``none``; the baselines are dense
     only); the monitor from ``SPARSE_MONITOR_MIN_N``, and only if every run's range exceeds
-    h0 by what a pair can close in a cycle, so that no loss of separation starts out of it."""
-    logic = n >= SPARSE_LOGIC_MIN_N and params.resolver not in (Resolver.MVP, Resolver.VO)
+    h0 by what a pair can close in a cycle, so that no loss of separation starts out of it.
+    With ``surveillance`` on (an imperfect picture, acas_fdm/surveillance.py) both are dense
+    at any n: the picture is (N, N) per run (surveillance is for N up to a few hundred)."""
+    logic = (
+        n >= SPARSE_LOGIC_MIN_N
+        and params.resolver not in (Resolver.MVP, Resolver.VO)
+        and not surveillance
+    )
     reach = params.h0_m + 2.0 * MAX_GROUND_SPEED_MPS * cycle_s
     monitor = logic and n >= SPARSE_MONITOR_MIN_N and bool(np.all(range_m >= reach))
     return logic, monitor
@@ -276,9 +322,21 @@ def run_batch(
     address = np.array([s.address for s in specs], dtype=np.int64)
     routes = Routes(specs, params)
     range_m = np.array([sc.logic.range_m for sc in scenarios])
-    sparse_logic, sparse_monitor = pair_layouts(n, params, range_m, first.cycle_s)
+    # Each aircraft's own picture (acas_fdm/surveillance.py) when a scenario asks for one
+    # and it is not the truth bit for bit (a perfect one flies as none: the same numbers).
+    surv_configs = [sc.surveillance_configs() for sc in scenarios]
+    picture: _Picture | None = None
+    if any(c is not None for c in surv_configs):
+        surv = Surveillance.batch(
+            surv_configs, n, [sc.seed for sc in scenarios], cycle_s=first.cycle_s
+        )
+        picture = None if surv.perfect else _Picture(surv, first.cycle_s)
+    sparse_logic, sparse_monitor = pair_layouts(
+        n, params, range_m, first.cycle_s, surveillance=picture is not None
+    )
     monitor = SeparationMonitor(params, n, n_runs, sparse=sparse_monitor)
     manoeuvres = ManoeuvreMonitor(n_runs * n)
+    incompatible = _Incompatibility(n_runs)
     dt = first.cycle_s
     # The active runs (indices into ``scenarios``), their last cycle and range.
     active = np.arange(n_runs)
@@ -301,19 +359,22 @@ def run_batch(
             b = int(active[pos])
             rows = slice(pos * n, (pos + 1) * n)
             try:
-                results[b] = _result(
-                    scenarios[b],
-                    model,
-                    status,
-                    t,
-                    t_wall,
-                    monitor,
-                    int(pos),
-                    routes,
-                    stats,
-                    manoeuvres,
-                    rows,
-                    outs[b],
+                results[b] = incompatible.record(
+                    _result(
+                        scenarios[b],
+                        model,
+                        status,
+                        t,
+                        t_wall,
+                        monitor,
+                        int(pos),
+                        routes,
+                        stats,
+                        manoeuvres,
+                        rows,
+                        outs[b],
+                    ),
+                    b,
                 )
                 writer = writers[b]
                 if writer is not None:
@@ -359,12 +420,20 @@ def run_batch(
                 )
                 stats.flown += routes.update(t, state.pos_m)
                 plan = plan_over_ground(routes.plan(), state, params)
+                true_pos = state.pos_m.reshape(*shape, 3)
+                true_vel = state.vel_mps.reshape(*shape, 3)
+                if picture is None:  # every aircraft sees the truth
+                    own_pos, own_vel, own_acc = true_pos, true_vel, acc.reshape(*shape, 3)
+                    perceived = None
+                else:
+                    own_pos, own_vel, own_acc, perceived = picture.step(t, true_pos, true_vel)
                 traffic = Traffic(
-                    pos_m=state.pos_m.reshape(*shape, 3),
-                    vel_mps=state.vel_mps.reshape(*shape, 3),
-                    acc_mps2=acc.reshape(*shape, 3),
+                    pos_m=own_pos,
+                    vel_mps=own_vel,
+                    acc_mps2=own_acc,
                     cooperative=cooperative.reshape(shape),
                     address=address.reshape(shape),
+                    perceived=perceived,
                 )
                 accel_b, avo = commands(
                     traffic,
@@ -382,7 +451,12 @@ def run_batch(
                 accel = accel_b.reshape(n_act * n, 3)
                 sp = setpoints(accel, state, env, dt, previous=sp_prev, params=guidance)
                 sp_prev = sp
-                closed = monitor.update(t, traffic.pos_m, avo.pairs)
+                # The monitor and the symmetry count judge the true geometry.
+                true_pairs = (
+                    avo.pairs if perceived is None else pair_parameters(true_pos, true_vel, params)
+                )
+                closed = monitor.update(t, true_pos, true_pairs)
+                incompatible.update(active, avo.pair_force, true_pairs, cooperative.reshape(shape))
                 # Statistics.
                 stats.max_bank = np.maximum(stats.max_bank, np.abs(state.bank_rad))
                 lf = state.extra.get("load_factor")
@@ -444,6 +518,8 @@ def run_batch(
                     monitor.select(keep)
                     stats.keep(rows_kept)
                     manoeuvres.keep(rows_kept)
+                    if picture is not None:
+                        picture.keep(keep)
                     env = env.rows(rows_kept)
                     cooperative = cooperative[rows_kept]
                     address = address[rows_kept]
@@ -499,6 +575,104 @@ class _Stats:
     def keep(self, rows: NDArray[np.intp]) -> None:
         for name in self.__slots__:
             setattr(self, name, getattr(self, name)[rows])
+
+
+class _Picture:
+    """The picture phase with surveillance on: each receiver's picture of a batch
+    (:class:`Surveillance`) as the logic takes it. Accelerations are estimated as the
+    truth's are (difference of velocities over the cycle), from what each aircraft has:
+    its own navigation velocity for itself, each track's velocity for an intruder (0 at
+    the first cycle and on a track new this cycle, i.e. none the cycle before)."""
+
+    def __init__(self, surveillance: Surveillance, dt: float) -> None:
+        self.surveillance = surveillance
+        self.dt = dt
+        self.own_vel: F64 | None = None  # (B, N, 3) of the last cycle
+        self.vel: F64 | None = None  # (B, N, N, 3) of the last cycle, NaN where no track
+
+    def step(self, t: float, pos_m: F64, vel_mps: F64) -> tuple[F64, F64, F64, Perceived]:
+        """Own position, velocity, acceleration (B, N, 3) and the intruders' tracks, from
+        the true state (B, N, 3)."""
+        pic = self.surveillance.step(t, pos_m, vel_mps)
+        if self.own_vel is None or self.vel is None:
+            own_acc = np.zeros(pic.own_vel_mps.shape)
+            acc = np.zeros(pic.vel_mps.shape)
+        else:
+            own_acc = (pic.own_vel_mps - self.own_vel) / self.dt
+            with np.errstate(invalid="ignore"):
+                acc = (pic.vel_mps - self.vel) / self.dt
+            acc = np.where(np.isfinite(acc), acc, 0.0)  # no track now or the cycle before
+        self.own_vel, self.vel = pic.own_vel_mps, pic.vel_mps
+        perceived = Perceived(pos_m=pic.pos_m, vel_mps=pic.vel_mps, acc_mps2=acc, valid=pic.valid)
+        return pic.own_pos_m, pic.own_vel_mps, own_acc, perceived
+
+    def keep(self, runs: NDArray[np.intp]) -> None:
+        """Keep the runs ``runs`` (positions in the current batch), in that order."""
+        self.surveillance.keep(runs)
+        if self.own_vel is not None and self.vel is not None:
+            self.own_vel, self.vel = self.own_vel[runs], self.vel[runs]
+
+
+class _Incompatibility:
+    """Symmetry under noise, per run of a batch: the cooperative pairs whose two aircraft
+    chose incompatible manoeuvres (:func:`acas_fdm.surveillance.incompatible_senses`) from
+    each aircraft's pair forces, the lateral sense taken about the TRUE line of sight (the
+    geometry they actually fly, not each one's noisy picture of it). Counted per run: the
+    distinct pairs ever incompatible (horizontal, vertical, either) and the pair-cycles
+    (either). Without surveillance the pictures are the truth and the symmetrical forces
+    are opposite by construction: every count is 0 unless the logic breaks its symmetry."""
+
+    def __init__(self, runs: int) -> None:
+        self.h: list[set[tuple[int, int]]] = [set() for _ in range(runs)]
+        self.v: list[set[tuple[int, int]]] = [set() for _ in range(runs)]
+        self.cycles = np.zeros(runs, dtype=np.int64)
+
+    def update(
+        self,
+        active: NDArray[np.intp],
+        pair_force: F64,
+        true_pairs: PairParameters,
+        cooperative: NDArray[np.bool_],
+    ) -> None:
+        """One cycle: ``pair_force`` (B, N, K, 3) of the runs ``active``, in the slots of
+        ``true_pairs.layout``; ``cooperative`` (B, N)."""
+        if not pair_force.any():
+            return
+        lay = true_pairs.layout
+        sh = horizontal_sense(pair_force, true_pairs.r)
+        sv = vertical_sense(pair_force)
+        if lay.dense:
+            inc = incompatible_senses(sh, sv, cooperative)
+            h, v = inc.horizontal, inc.vertical
+            jj: NDArray[np.intp] = np.broadcast_to(np.arange(lay.n), h.shape)
+        else:
+            h, v, jj = _incompatible_sparse(sh, sv, cooperative, lay)
+        upper = jj > np.arange(lay.n)[:, None]  # each pair once, i < j
+        h, v = h & upper, v & upper
+        self.cycles[active] += np.sum(h | v, axis=(-2, -1))
+        for flags, store in ((h, self.h), (v, self.v)):
+            for pos, i, k in zip(*np.nonzero(flags), strict=True):
+                store[int(active[pos])].add((int(i), int(jj[pos, i, k])))
+
+    def record(self, result: RunResult, run: int) -> RunResult:
+        """``result`` (of the run ``run`` of the batch) with its counts."""
+        result.incompatible_pairs = len(self.h[run] | self.v[run])
+        result.incompatible_h_pairs = len(self.h[run])
+        result.incompatible_v_pairs = len(self.v[run])
+        result.incompatible_cycles = int(self.cycles[run])
+        return result
+
+
+def _incompatible_sparse(
+    sh: F64, sv: F64, cooperative: NDArray[np.bool_], lay: Layout
+) -> tuple[NDArray[np.bool_], NDArray[np.bool_], NDArray[np.intp]]:
+    """:func:`incompatible_senses` in a sparse layout's slots (B, N, K): the flags and each
+    slot's intruder (index within its run)."""
+    both = cooperative[..., :, None] & lay.oth(cooperative) & lay.offdiag
+    h = (sh * lay.transpose(sh) < 0.0) & both
+    v = (sv * lay.transpose(sv) > 0.0) & both
+    assert lay.index is not None
+    return h, v, np.asarray(lay.index % lay.n, dtype=np.intp)
 
 
 def _batch_plan(plan: Plan, shape: tuple[int, int]) -> Plan:
@@ -799,6 +973,10 @@ def _write_tables(
         ["weight", repr(result.weight)],
         ["mean_deviation_pct", fmt(result.mean_deviation_pct, 3)],
         ["not_reached", str(result.not_reached)],
+        ["incompatible_pairs", str(result.incompatible_pairs)],
+        ["incompatible_h_pairs", str(result.incompatible_h_pairs)],
+        ["incompatible_v_pairs", str(result.incompatible_v_pairs)],
+        ["incompatible_cycles", str(result.incompatible_cycles)],
     ]
     writer.table("run.csv", ["key", "value"], run_rows)
 
