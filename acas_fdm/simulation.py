@@ -26,9 +26,9 @@ from acas_fdm.dynamics.base import BatchDynamics, Dynamics, FleetState, InitialS
 from acas_fdm.geo import LocalFrame
 from acas_fdm.guidance import EnvelopeArrays, GuidanceParams, setpoints
 from acas_fdm.io.reports import EVENT_COLUMNS, EXTRA_COLUMNS, ReportWriter, fmt, fmt_column
+from acas_fdm.logic.attractive import attraction_direction
 from acas_fdm.logic.field import PairParameters, Perceived, pair_parameters
 from acas_fdm.logic.pairs import Layout
-from acas_fdm.logic.attractive import attraction_direction
 from acas_fdm.logic.params import LogicParams, Resolver
 from acas_fdm.logic.resolve import Plan, Traffic, commands
 from acas_fdm.logic.sliding import MODE_NAMES
