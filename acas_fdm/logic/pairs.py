@@ -92,23 +92,6 @@ class Layout:
             raise ValueError("a compacted layout has no reverse pairs")
         return np.ascontiguousarray(x).reshape(-1)[self.reverse]
 
-    def compact(self, keep: B) -> tuple[Layout, I64]:
-        """The slots ``keep`` (..., N, K) only, moved to the left in their order (the same
-        intruders in the same order, the others dropped): the compacted layout (no reverse
-        pairs: a subset of slots need not hold both directions) and, per compacted slot,
-        its slot here (``np.take_along_axis`` gathers a pair array into it; the padding
-        slots map to dropped ones, distinct, so scattering back never overwrites a kept
-        one)."""
-        if self.index is None:
-            raise ValueError("compact a sparse layout")
-        count = keep.sum(axis=-1)
-        k = max(int(count.max()) if count.size else 0, 1)
-        order = np.argsort(~keep, axis=-1, kind="stable")[..., :k].astype(np.int64)
-        valid = np.take_along_axis(keep, order, axis=-1)
-        own = np.arange(valid[..., 0].size, dtype=np.int64).reshape(valid.shape[:-1])
-        index = np.where(valid, np.take_along_axis(self.index, order, axis=-1), own[..., None])
-        return Layout(self.n, index=index, valid=valid), order
-
 
 def dense(n: int) -> Layout:
     return Layout(n)

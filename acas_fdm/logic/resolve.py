@@ -152,28 +152,10 @@ def avoidance(
         )
         force = pair_force.sum(axis=-2)  # over the intruders j of each own aircraft i
     else:
-        sub, order = lay.compact(avoiding)
-        shape = sub.valid.shape if sub.valid is not None else pair_shape
-
-        def take(x: NDArray[G]) -> NDArray[G]:
-            return np.take_along_axis(np.broadcast_to(x, pair_shape), order, axis=-1)
-
-        pp_c = pair_parameters(pos, vel, params, sub)
-        vis_c = take(visible) & sub.offdiag
-        pot_c = potential(pp_c, params, vel, take(eta_scale), u_max_mps2, vis_c, range_m)
-        fade_c = None if fade is None else take(fade)
-        force_c, mode_c = _pair_forces(
-            pp_c, pot_c, sub, traffic, params, u_max_mps2, sub.offdiag, fade_c, shape
+        pair_force, mode, normal, grad = _avoiding_pairs_only(
+            traffic, params, u_max_mps2, range_m, lay, visible, avoiding, fade, pair_shape
         )
-        force = force_c.sum(axis=-2)  # the same terms in the same order, without the zeros
-        at3 = np.broadcast_to(order[..., None], (*shape, 3))
-        pair_force = np.zeros((*pair_shape, 3))
-        np.put_along_axis(pair_force, at3, force_c, axis=-2)
-        mode = np.full(pair_shape, MODE_NONE, dtype=np.int64)
-        np.put_along_axis(mode, order, mode_c, axis=-1)
-        normal, grad = np.zeros((*pair_shape, 3)), np.zeros((*pair_shape, 3))
-        np.put_along_axis(normal, at3, pot_c.normal, axis=-2)
-        np.put_along_axis(grad, at3, pot_c.grad, axis=-2)
+        force = pair_force.sum(axis=-2)  # the same sums as without compaction
         pot = replace(pot, normal=normal, grad=grad)
     if params.saturation in (Saturation.SUM, Saturation.URGENCY):
         norm = _norm3(force)[..., None]
@@ -181,6 +163,95 @@ def avoidance(
         force = np.where(norm > cap, force * cap / np.where(norm > 0.0, norm, 1.0), force)
     return Avoidance(
         force=force, pair_force=pair_force, mode=mode, pairs=pp, potential=pot, visible=visible
+    )
+
+
+def _avoiding_pairs_only(
+    traffic: Traffic,
+    params: LogicParams,
+    u_max_mps2: F64,
+    range_m: F64 | None,
+    lay: Layout,
+    visible: B,
+    avoiding: B,
+    fade: F64 | None,
+    pair_shape: tuple[int, ...],
+) -> tuple[F64, I64, F64, F64]:
+    """:func:`_pair_forces`, the normals and gradients of a sparse layout's avoiding pairs,
+    computed at those pairs only and put back in their slots (0 and ``MODE_NONE``
+    elsewhere).
+
+    The avoiding pairs become a batch of one-aircraft "runs" with one slot each: row p
+    is a copy of its own aircraft, its slot points at a copy of its intruder among the
+    real aircraft appended after the rows (which have no slot in use). Every number of a
+    pair is computed from the two aircraft alone, as in the layout, so the values are
+    the same, without the padding of the slots (the layout's K is the largest count of
+    neighbours, often several times the mean)."""
+    assert lay.index is not None
+    k = pair_shape[-1]
+    n_all = int(np.prod(pair_shape[:-1], dtype=np.int64))  # aircraft of the batch
+    owner, slot = np.nonzero(avoiding.reshape(n_all, k))
+    intruder = lay.index.reshape(n_all, k)[owner, slot]
+    n_rows = len(owner)
+    rows = n_rows + n_all
+    own = np.concatenate([owner, np.arange(n_all)])
+
+    def per_row(a: NDArray[G]) -> NDArray[G]:
+        flat = np.broadcast_to(a, pair_shape[:-1] + a.shape[len(pair_shape) - 1 :])
+        flat = flat.reshape(n_all, *a.shape[len(pair_shape) - 1 :])
+        return flat[own][:, None]  # (rows, 1, ...)
+
+    def per_pair(x: NDArray[G], fill: float | bool) -> NDArray[G]:
+        out = np.full((rows, 1, 1), fill, dtype=x.dtype)
+        out[:n_rows, 0, 0] = np.broadcast_to(x, pair_shape).reshape(n_all, k)[owner, slot]
+        return out
+
+    index = np.arange(rows, dtype=np.int64)
+    index[:n_rows] = n_rows + intruder
+    in_use = np.zeros(rows, dtype=bool)
+    in_use[:n_rows] = True
+    rows_lay = Layout(1, index=index[:, None, None], valid=in_use[:, None, None])
+    t_rows = Traffic(
+        pos_m=per_row(traffic.pos_m),
+        vel_mps=per_row(traffic.vel_mps),
+        acc_mps2=per_row(traffic.acc_mps2),
+        cooperative=per_row(traffic.cooperative),
+        address=per_row(traffic.address),
+    )
+    if range_m is None:
+        range_rows: F64 | None = None
+    else:
+        runs = np.broadcast_to(np.asarray(range_m, dtype=float), pair_shape[:-2])
+        range_rows = np.repeat(runs.reshape(-1), pair_shape[-2])[own]
+    u_rows = per_row(u_max_mps2)
+    pp_r = pair_parameters(t_rows.pos_m, t_rows.vel_mps, params, rows_lay)
+    eta_r = np.where(rows_lay.oth(t_rows.cooperative), 1.0, params.passive_factor)
+    vis_r = per_pair(visible, False)
+    pot_r = potential(pp_r, params, t_rows.vel_mps, eta_r, u_rows, vis_r, range_rows)
+    fade_r = None if fade is None else per_pair(fade, 0.0)
+    force_r, mode_r = _pair_forces(
+        pp_r,
+        pot_r,
+        rows_lay,
+        t_rows,
+        params,
+        u_rows,
+        vis_r & in_use[:, None, None],
+        fade_r,
+        (rows, 1, 1),
+    )
+
+    def put(values: NDArray[G], fill: float | int, dtype: type) -> NDArray[G]:
+        extra = values.shape[3:]
+        out = np.full((n_all, k, *extra), fill, dtype=dtype)
+        out[owner, slot] = values[:n_rows, 0, 0]
+        return out.reshape(*pair_shape, *extra)
+
+    return (
+        put(force_r, 0.0, np.float64),
+        put(mode_r, MODE_NONE, np.int64),
+        put(pot_r.normal, 0.0, np.float64),
+        put(pot_r.grad, 0.0, np.float64),
     )
 
 
@@ -273,6 +344,8 @@ def release(
     threat = (u_raw > 0.0) & visible & pp.offdiag
     if params.ignore_diverging:
         threat &= pp.q <= 0.0
+    if params.crowd_by_miss:
+        threat &= fade > 0.0  # only traffic it will conflict with
     count = threat.sum(axis=-1)
     others_own = count[..., :, None] - threat
     others_oth = pp.layout.oth(count) - pp.layout.transpose(threat)
@@ -321,6 +394,10 @@ def vertical_band(
     band: F64 | float = params.vertical_band_m
     if params.vertical_band_max_threats > 0:
         threat = (avo.potential.u_raw > 0.0) & avo.visible & (avo.pairs.q <= 0.0)
+        if params.crowd_by_miss:
+            fade = release_fade(avo.pairs, params)
+            if fade is not None:
+                threat &= fade > 0.0
         crowd = threat.sum(axis=-1) > params.vertical_band_max_threats
         band = np.where(crowd, np.inf, params.vertical_band_m)
     z0 = plan.start_alt_m
