@@ -81,6 +81,10 @@ VARIANTS: dict[str, dict[str, Any]] = {
         **BAND,
         "vertical_band_max_threats": 1,
     },
+    # A crowd is other traffic the aircraft will conflict with (predicted miss < 1.6 h0),
+    # not every pair within range (issue 9, round 13: the two-intruder encounters).
+    "crowd": {"crowd_by_miss": True},
+    "crowd2": {"crowd_by_miss": True, "vertical_band_max_threats": 2},
     "band1400": {"vertical_band_ft": 1400.0},
     "band1900": {"vertical_band_ft": 1900.0},
     "band3000": {"vertical_band_ft": 3000.0},

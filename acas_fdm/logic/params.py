@@ -132,6 +132,11 @@ class LogicParams:
     # Release only pairs alone: neither aircraft has any other threat (a potential > 0,
     # closing); in a crowd every pair keeps its force.
     release_isolated_only: bool = True
+    # What makes a crowd (for ``release_isolated_only`` and ``vertical_band_max_threats``):
+    # False, any other threat (a potential > 0, closing); True, only another threat the
+    # aircraft will conflict with, its predicted miss under ``release_miss_high`` h0 (the
+    # far traffic every pair within range is a threat of does not make a crowd).
+    crowd_by_miss: bool = False
     # Passive intruders signed by the predicted miss (as ``SignBy.MISS``) whatever
     # ``sign_by``: the own aircraft takes full responsibility and never manoeuvres so as
     # to reduce the predicted miss distance.
