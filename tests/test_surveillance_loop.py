@@ -80,6 +80,8 @@ def test_a_perfect_picture_changes_no_byte(name: str, tmp_path: Path) -> None:
     """No [surveillance], an empty one, one spelling every error out as 0 (and an aircraft's
     own perfect table): every report byte for byte the same."""
     plain = _doc(name)
+    if name == "headon":
+        plain["duration_s"] = 400.0  # past the closest approach (about 240 s)
     empty = {**plain, "surveillance": {}}
     explicit = {**plain, "surveillance": dict(PERFECT)}
     if "aircraft" in plain:
@@ -113,7 +115,7 @@ def test_a_perfect_run_in_a_noisy_batch_is_the_run_alone() -> None:
 
 
 def test_noisy_runs_are_deterministic_and_the_same_in_a_batch(tmp_path: Path) -> None:
-    doc = {**_doc("fig10c"), "surveillance": dict(ADSB)}
+    doc = {**_doc("fig10c"), "surveillance": dict(ADSB), "duration_s": 360.0}
     sc = _scenario(doc, "fig10c")
     run(sc, out_dir=tmp_path / "a")
     run(sc, out_dir=tmp_path / "b")
@@ -123,7 +125,7 @@ def test_noisy_runs_are_deterministic_and_the_same_in_a_batch(tmp_path: Path) ->
     run(other, out_dir=tmp_path / "c")
     assert _files(tmp_path / "c")["trajectory.csv"] != _files(tmp_path / "a")["trajectory.csv"]
     # in a batch, with runs leaving it at different times: each run as alone
-    short = replace(sc, seed=sc.seed + 2, duration_s=300.0)
+    short = replace(sc, seed=sc.seed + 2, duration_s=200.0)
     batch = run_batch([short, sc, other], out_dirs=[None, tmp_path / "d", None])
     assert _files(tmp_path / "d") == _files(tmp_path / "a")
     assert _comparable(batch[0]) == _comparable(run(short))
@@ -134,7 +136,7 @@ def test_the_monitor_judges_the_truth() -> None:
     """Without avoidance (``none``) and with an exact own navigation, a noisy picture cannot
     change the flight: the separation monitor (which judges the true states) finds the same
     losses, minima and protection-volume entries as with the perfect picture."""
-    doc = {**_doc("fig10c"), "resolver": "none"}
+    doc = {**_doc("fig10c"), "resolver": "none", "duration_s": 360.0}
     truth = run(_scenario(doc, "fig10c"))
     noisy_doc = {**doc, "surveillance": {**ADSB, "nacp": 5, "latency_s": 3.0}}
     noisy = run(_scenario(noisy_doc, "fig10c"))
