@@ -266,7 +266,8 @@ def _random_runs(rng: np.random.Generator, runs: int, n: int) -> tuple[Traffic, 
 
 def _run(traffic: Traffic, plan: Plan, b: int) -> tuple[Traffic, Plan]:
     """Run ``b`` of a batch, as (n, ...) arrays (the unbatched call)."""
-    t = Traffic(**{f: getattr(traffic, f)[b] for f in Traffic.__dataclass_fields__})
+    fields = {f: getattr(traffic, f) for f in Traffic.__dataclass_fields__}
+    t = Traffic(**{f: None if v is None else v[b] for f, v in fields.items()})  # perceived None
     p = Plan(**{f: getattr(plan, f)[b] for f in Plan.__dataclass_fields__})
     return t, p
 
