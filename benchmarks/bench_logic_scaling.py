@@ -14,6 +14,7 @@ and the sparse cost per aircraft relative to N = 1000 (flat within 2x = linear g
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import time
 

@@ -15,6 +15,7 @@ median of ``--repeats``.
 from __future__ import annotations
 
 import argparse
+import os
 import csv
 import re
 import statistics
@@ -97,6 +98,8 @@ def main() -> None:
             f"{n:>6} {dur:>7.0f} {loop:>18.2f} {whole:>21.2f} {rss:>12.0f} "
             f"{loop * n / first:>23.2f}"
         )
+    load = os.getloadavg()
+    print(f"load average {load[0]:.2f} (1 min), {load[1]:.2f} (5 min) on {os.cpu_count()} cores")
     print("goals: N = 1000 >= 20 sim-s per wall-s and peak RSS < 2 GB; N = 10000: an hour, < 8 GB")
 
 
