@@ -101,6 +101,8 @@ def main() -> None:
             f"{n:>6} {d * 1e3:>10.2f} {s * 1e3:>10.2f} {d / s:>13.2f} {k:>8} "
             f"{per_ac * 1e6:>12.2f} {rel:>17.2f}"
         )
+    load = os.getloadavg()
+    print(f"load average {load[0]:.2f} (1 min), {load[1]:.2f} (5 min) on {os.cpu_count()} cores")
     print(
         "goals: 1 ms at N = 100, 100 ms at N = 1000, 1 s at N = 10000; per aircraft flat within 2x"
     )

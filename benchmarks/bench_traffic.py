@@ -15,8 +15,8 @@ median of ``--repeats``.
 from __future__ import annotations
 
 import argparse
-import os
 import csv
+import os
 import re
 import statistics
 import subprocess
