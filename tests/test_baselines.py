@@ -15,7 +15,8 @@ from hypothesis import strategies as st
 
 from acas_fdm.io import load_scenario
 from acas_fdm.logic import mvp
-from acas_fdm.logic.params import LogicParams, MvpMode, Resolver
+from acas_fdm.logic.attractive import attractive_force
+from acas_fdm.logic.params import LogicParams, MvpCommand, MvpMode, Resolver
 from acas_fdm.logic.resolve import Plan, Traffic, commands
 from acas_fdm.scenario import Model
 from acas_fdm.simulation import RunResult, run
@@ -78,6 +79,9 @@ def _permuted(traffic: Traffic, plan: Plan, p: np.ndarray) -> tuple[Traffic, Pla
 PARAMS = {
     "mvp": LogicParams(resolver=Resolver.MVP, range_m=100 * NM),
     "mvp-both": LogicParams(resolver=Resolver.MVP, range_m=100 * NM, mvp_mode=MvpMode.BOTH),
+    "mvp-direct": LogicParams(
+        resolver=Resolver.MVP, range_m=100 * NM, mvp_command=MvpCommand.DIRECT
+    ),
     "vo": LogicParams(resolver=Resolver.VO, range_m=100 * NM, vo_headings=36),
 }
 
@@ -102,11 +106,14 @@ def test_commands_are_permutation_invariant(name: str, seed: int, n: int, data: 
     seed=st.integers(0, 2**31 - 1),
     mode=st.sampled_from(list(MvpMode)),
     share=st.sampled_from([0.5, 1.0]),
+    command=st.sampled_from(list(MvpCommand)),
 )
-def test_cooperative_mvp_pair_changes_are_opposite(seed: int, mode: MvpMode, share: float):
+def test_cooperative_mvp_pair_changes_are_opposite(
+    seed: int, mode: MvpMode, share: float, command: MvpCommand
+):
     traffic, _ = _picture(seed, 2)
     traffic = replace(traffic, cooperative=np.ones(2, dtype=bool))
-    params = LogicParams(mvp_mode=mode, mvp_cooperative_share=share)
+    params = LogicParams(mvp_mode=mode, mvp_cooperative_share=share, mvp_command=command)
     r = traffic.pos_m[None, :, :] - traffic.pos_m[:, None, :]
     w = traffic.vel_mps[None, :, :] - traffic.vel_mps[:, None, :]
     dv, tie = mvp.mvp_velocity_changes(r, w, traffic.cooperative, traffic.address, params)
@@ -145,21 +152,72 @@ def test_exact_head_on_tie_turns_both_right() -> None:
     assert dv[0, 1, 2] < 0.0 < dv[1, 0, 2]
 
 
-def fly(name: str, resolver: Resolver) -> RunResult:
+def test_direct_command_asks_the_whole_change_at_once() -> None:
+    """``direct``: ``dv / 1 s``, not capped at the avoidance limit (the guidance's bank
+    limit binds); ``tracker``: ``dv / 5 s`` within it. The same pair, the same change."""
+    pos = np.array([[0.0, 0.0, 9000.0], [2 * NM, 30 * NM, 9000.0]])
+    vel = np.array([[0.0, 230.0, 0.0], [0.0, -230.0, 0.0]])
+    r = pos[None, :, :] - pos[:, None, :]
+    w = vel[None, :, :] - vel[:, None, :]
+    coop, addr, vis = np.ones(2, dtype=bool), np.array([1, 2]), ~np.eye(2, dtype=bool)
+    out = {}
+    for command in MvpCommand:
+        params = LogicParams(mvp_command=command)
+        dv, _ = mvp.mvp_velocity_changes(r, w, coop, addr, params)
+        res = mvp.resolve(
+            r, w, vel, vel, np.zeros((2, 3)), coop, addr, vis, params, np.full(2, U_MAX)
+        )
+        out[command] = (dv[0, 1], res.accel[0])
+    dv, a = out[MvpCommand.DIRECT]
+    np.testing.assert_allclose(a[:2], dv[:2] / mvp.DIRECT_S)
+    assert np.linalg.norm(a) > U_MAX
+    dv, a = out[MvpCommand.TRACKER]
+    assert np.linalg.norm(a) <= U_MAX * (1 + 1e-12)
+    a_h = dv[:2] / 5.0  # horizontal mode: the vertical change is not flown
+    np.testing.assert_allclose(a[:2], a_h * min(1.0, U_MAX / np.linalg.norm(a_h)))
+
+
+def test_resume_rule_tests_the_plan_velocity_with_direct() -> None:
+    """``logic/resolve.py``'s planned velocity ``v + a_att * time_constants``: with
+    ``direct`` the plan's own velocity (the attraction's target); with ``tracker`` the
+    tracker's constants, as before (a quarter of the way back with 5 s and 20 s)."""
+    pos = np.array([[0.0, 0.0, 9000.0]])
+    vel = np.array([[0.0, 200.0, 0.0]])
+    target = np.array([[50 * NM, 0.0, 9000.0]])  # due east, at the same altitude
+    speed = np.array([220.0])
+    for command, fraction in ((MvpCommand.DIRECT, 1.0), (MvpCommand.TRACKER, 0.25)):
+        params = LogicParams(resolver=Resolver.MVP, mvp_command=command)
+        full = attractive_force(
+            pos,
+            vel,
+            target,
+            np.ones(1, dtype=bool),
+            speed,
+            np.full(1, 5.0),
+            replace(params, att_accel_max_mps2=1e12),
+        )
+        v_des = vel + full * mvp.time_constants(params)
+        plan = np.array([[220.0, 0.0, 0.0]])
+        np.testing.assert_allclose(v_des, vel + fraction * (plan - vel), atol=1e-9)
+
+
+def fly(name: str, resolver: Resolver, command: MvpCommand = MvpCommand.TRACKER) -> RunResult:
     s = load_scenario(SCENARIOS / f"{name}.toml")
-    s = replace(s, logic=replace(s.logic, resolver=resolver))
+    s = replace(s, logic=replace(s.logic, resolver=resolver, mvp_command=command))
     return run(s, model=Model.POINTMASS)
 
 
 @pytest.mark.parametrize("name", ["headon", "crossing", "passive-intruder"])
 def test_baselines_keep_separation_where_none_loses_it(name: str) -> None:
     assert fly(name, Resolver.NONE).los > 0, f"{name}: the baseline must lose separation"
-    for resolver in (Resolver.MVP, Resolver.VO):
-        r = fly(name, resolver)
-        assert r.los == 0, f"{name}, {resolver.value}: {r.los} pairs lost separation"
+    runs = [(Resolver.MVP, c) for c in MvpCommand] + [(Resolver.VO, MvpCommand.TRACKER)]
+    for resolver, command in runs:
+        r = fly(name, resolver, command)
+        label = f"{name}, {resolver.value}, {command.value}"
+        assert r.los == 0, f"{label}: {r.los} pairs lost separation"
         assert r.nmac == 0
         # The exact head-on does not stall: every aircraft reaches its destination.
-        assert r.not_reached == 0, f"{name}, {resolver.value}: {r.not_reached} not reached"
+        assert r.not_reached == 0, f"{label}: {r.not_reached} not reached"
         assert r.min_sep_nm >= 4.0
 
 
@@ -173,9 +231,15 @@ def test_selectable_everywhere(tmp_path: Path, capsys: pytest.CaptureFixture[str
 
     doc = read_toml(SCENARIOS / "headon.toml")
     doc["resolver"] = "mvp"
-    doc["logic"] = {"mvp_mode": "both", "mvp_lookahead_s": 240.0, "vo_headings": 36}
+    doc["logic"] = {
+        "mvp_mode": "both",
+        "mvp_lookahead_s": 240.0,
+        "vo_headings": 36,
+        "mvp_command": "direct",
+    }
     s = parse_scenario(doc, source=SCENARIOS / "headon.toml", name_default="headon")
     assert s.logic.resolver is Resolver.MVP and s.logic.mvp_mode is MvpMode.BOTH
+    assert s.logic.mvp_command is MvpCommand.DIRECT
     assert s.logic.mvp_lookahead_s == 240.0 and s.logic.vo_headings == 36
     rc = main(["fly", str(SCENARIOS / "headon.toml"), "--model", "pointmass", "--resolver",
                "vo", "--quiet", "--out", str(tmp_path)])  # fmt: skip

@@ -39,12 +39,21 @@ horizontal behaviour (each flies the whole change, the pair resolves twice over,
 absorbs the manoeuvre's delay); 0.5 is an exact half each. Passive intruders do not
 resolve; their cooperative neighbours take the whole change.
 
-Command (**choice**): the target velocity ``v + dv`` is flown as a first-order tracker
-like the attraction, ``a = dv / T`` (``mvp_time_constant_s`` horizontally, 5 s: BlueSky
-turns to its resolution heading at once; the attraction's 20 s lets n = 32 lose
-separation; ``att_vs_time_constant_s`` vertically), capped at the aircraft's avoidance
-acceleration limit. The components MVP does not resolve (the vertical in ``horizontal``
-mode) follow the plan (the attraction).
+Command (**choice**, ``mvp_command``): the target velocity ``v + dv`` is flown as
+``a = dv / T``, vertically with ``att_vs_time_constant_s`` (the guidance's vertical-speed
+lead: its target is then ``v_z + dv_z``), horizontally
+- ``tracker`` (default): a first-order tracker like the attraction, ``T =
+  mvp_time_constant_s`` (5 s; the attraction's 20 s lets n = 32 lose separation), the
+  whole capped at the aircraft's avoidance acceleration limit (0.3 g: a 17 degree bank);
+- ``direct``, BlueSky's: the new velocity asked for at once (``T = DIRECT_S``, 1 s) and no
+  avoidance cap, so that the guidance's envelope binds: the turn at the bank limit
+  (25 degrees), the speed at its rate and range, each on its own (BlueSky's autopilot takes
+  the track and speed of ``v + dv`` as targets and flies them at its bank limit and
+  acceleration). On the point-mass polygon the tracker's weaker, slower turn is what lost
+  separation (n = 16: 1.4 LoS pairs per run with it, 0 with ``direct``). With ``direct``
+  the resume rule tests going back to the plan's own velocity (:func:`time_constants`).
+The components MVP does not resolve (the vertical in ``horizontal`` mode) follow the plan
+(the attraction).
 
 Resume rule (stateless, so that the cycle is a pure function of the picture): an aircraft
 with a conflict resolves; one with none but which would be in conflict if it went back
@@ -63,7 +72,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from acas_fdm.logic.params import LogicParams, MvpMode
+from acas_fdm.logic.params import LogicParams, MvpCommand, MvpMode, Resolver
 from acas_fdm.logic.sliding import MODE_HORIZONTAL, MODE_NONE, MODE_TIE, MODE_VERTICAL
 
 F64 = NDArray[np.float64]
@@ -72,6 +81,10 @@ I64 = NDArray[np.int64]
 
 TIE_M = 10.0  # a predicted miss below this is an exact head-on (no direction of its own)
 T_MIN_S = 1.0  # floor on the time to the CPA (pairs at or past it: push apart now)
+# ``MvpCommand.DIRECT``: the time the horizontal change is asked in. Short against any cycle,
+# so that the guidance's envelope (bank limit, speed rate) is what binds, as BlueSky's
+# autopilot turns at its bank limit to the resolution track.
+DIRECT_S = 1.0
 _EPS = 1e-9
 
 
@@ -154,8 +167,27 @@ def components(params: LogicParams) -> F64:
 
 
 def time_constants(params: LogicParams) -> F64:
-    """(3,) the tracking time constants of the velocity components, s."""
-    th = params.mvp_time_constant_s
+    """(3,) what ``logic/resolve.py`` multiplies the uncapped attraction by to get the
+    planned velocity the resume rule tests going back to (``v + a_att * T``), s.
+
+    ``MvpCommand.DIRECT`` (``resolver = "mvp"``): the attraction's own time constants, so
+    that this is the plan's velocity exactly. Otherwise the tracker's (as since the
+    baselines were written, and for VO, which reads the same): with the 5 s tracker and the
+    attraction's 20 s, a velocity a quarter of the way back to the plan (kept: the tracker's
+    measured tables are with it; with ``DIRECT``'s 1 s it would be a twentieth, and the
+    resume rule would release at once: 6.0 LoS pairs per run at n = 32 instead of 0.5)."""
+    if params.mvp_command is MvpCommand.DIRECT and params.resolver is Resolver.MVP:
+        th = params.att_time_constant_s
+        return np.array([th, th, params.att_vs_time_constant_s])
+    return command_time_constants(params)
+
+
+def command_time_constants(params: LogicParams) -> F64:
+    """(3,) the time constants the velocity change is flown with, ``a = dv / T``, s: the
+    tracker's ``mvp_time_constant_s`` or ``DIRECT_S`` horizontally; vertically
+    ``att_vs_time_constant_s`` (the guidance's vertical-speed lead: the target is then
+    ``v_z + dv_z``, BlueSky's)."""
+    th = DIRECT_S if params.mvp_command is MvpCommand.DIRECT else params.mvp_time_constant_s
     return np.array([th, th, params.att_vs_time_constant_s])
 
 
@@ -252,9 +284,12 @@ def resolve(
     closing = r[..., 0] * w[..., 0] + r[..., 1] * w[..., 1] < 0.0
     in_zone = (r[..., 0] ** 2 + r[..., 1] ** 2 < h0 * h0) & (np.abs(r[..., 2]) < v0)
     holding = (pending & (closing | in_zone)).any(axis=-1) & ~resolving
-    tconst = time_constants(params)
-    a_pair = dv_pair / tconst
-    a_res, scale = cap_norm(a_pair.sum(axis=-2), u_max_mps2)
+    a_pair = dv_pair / command_time_constants(params)
+    # DIRECT: no avoidance cap, the guidance bounds bank and speed separately (a cap on the
+    # norm would shrink the turn with the slow-down the speed envelope refuses anyway).
+    direct = params.mvp_command is MvpCommand.DIRECT
+    cap = np.full_like(u_max_mps2, np.inf) if direct else u_max_mps2
+    a_res, scale = cap_norm(a_pair.sum(axis=-2), cap)
     a_pair = a_pair * scale[..., None, None]
     own = np.expand_dims(resolving | holding, -1)
     accel = np.where(own, a_res + att_mps2 * (1.0 - comp), att_mps2)

@@ -89,6 +89,18 @@ class MvpMode(Enum):
     BOTH = "both"
 
 
+class MvpCommand(Enum):
+    """How the MVP velocity change is turned into the acceleration command."""
+
+    # dv / mvp_time_constant_s, capped at the avoidance acceleration limit (the attraction's
+    # first-order tracker)
+    TRACKER = "tracker"
+    # BlueSky's: the new velocity v + dv asked for at once, bounded only by the guidance's
+    # envelope (bank limit, speed rate and range), as BlueSky's autopilot flies the
+    # resolution track and speed at its bank limit and acceleration
+    DIRECT = "direct"
+
+
 @dataclass(frozen=True, slots=True, kw_only=True)
 class LogicParams:
     # Minima (protection volume), paper section 6.2 experiments.
@@ -227,6 +239,9 @@ class LogicParams:
     # The horizontal velocity change is flown as ``dv / T`` with this time constant (the
     # vertical one with ``att_vs_time_constant_s``); VO flies its velocity the same way.
     mvp_time_constant_s: float = 5.0
+    # How MVP flies its change (``MvpCommand``): ``tracker`` with the time constant above,
+    # or ``direct``, BlueSky's new velocity at once within the aircraft's envelope.
+    mvp_command: MvpCommand = MvpCommand.TRACKER
     # The resume rule's test "going back to the plan is clear" assumes a cooperative
     # intruder goes back too (the mirror change); False: it flies on as it is.
     mvp_resume_reciprocal: bool = True
