@@ -4,6 +4,7 @@ time. Point mass; each scenario's seeds fly as one batch.
 
     python tools/surveillance_symmetry.py seeds --seeds 50 headon fig10c fig10d convergence-8
     python tools/surveillance_symmetry.py sources --seeds 4 convergence-8
+    python tools/surveillance_symmetry.py seeds --sign-by los_side convergence-8   # a variant
 
 ``seeds``: ordinary ADS-B (NACp 8 / NACv 2, 1 s latency, 10 % drops) on seeds 0 .. N-1 of
 each scenario: runs with an incompatible horizontal pair, vertical pairs, LoS, closest pair.
@@ -17,6 +18,7 @@ import time
 from dataclasses import replace
 
 from acas_fdm.io.scenario_file import load_scenario
+from acas_fdm.logic.params import SignBy
 from acas_fdm.scenario import Model
 from acas_fdm.simulation import RunResult, run_batch
 from acas_fdm.surveillance import SurveillanceConfig
@@ -38,9 +40,13 @@ SOURCES = {
 }
 
 
-def _fly(name: str, config: SurveillanceConfig, seeds: int) -> list[RunResult]:
+def _fly(
+    name: str, config: SurveillanceConfig, seeds: int, sign_by: str | None = None
+) -> list[RunResult]:
     sc = load_scenario(f"scenarios/{name}.toml")
     sc = replace(sc, model=Model.POINTMASS, surveillance=config)
+    if sign_by is not None:
+        sc = replace(sc, logic=replace(sc.logic, sign_by=SignBy(sign_by)))
     return run_batch([replace(sc, seed=s) for s in range(seeds)])
 
 
@@ -49,11 +55,12 @@ def main() -> None:
     ap.add_argument("what", choices=["seeds", "sources"])
     ap.add_argument("scenarios", nargs="+")
     ap.add_argument("--seeds", type=int, default=50)
+    ap.add_argument("--sign-by", choices=[s.value for s in SignBy], help="[logic] sign_by")
     args = ap.parse_args()
     for name in args.scenarios:
         if args.what == "seeds":
             t0 = time.perf_counter()
-            rs = _fly(name, ADSB, args.seeds)
+            rs = _fly(name, ADSB, args.seeds, args.sign_by)
             h = [r.incompatible_h_pairs for r in rs]
             print(
                 f"{name}: n={len(rs[0].aircraft)} seeds={args.seeds} "
@@ -68,7 +75,7 @@ def main() -> None:
             )
         else:
             for label, config in SOURCES.items():
-                rs = _fly(name, config, args.seeds)
+                rs = _fly(name, config, args.seeds, args.sign_by)
                 print(f"{name}: {label}: {[r.incompatible_h_pairs for r in rs]}", flush=True)
 
 

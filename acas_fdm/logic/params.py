@@ -36,6 +36,14 @@ class SignBy(Enum):
     # predicted collision, miss within ``tie_tolerance``) uses the tie-break. Odd in
     # (i, j), so cooperative pairs stay symmetrical.
     MISS = "miss"
+    # Every cooperative pair: the one of the two tangent directions ``+-l`` that lies on
+    # the right of the horizontal line of sight to the other (``l . (r x z) > 0``), not
+    # ``+l`` whatever it is: ``l`` follows the potential's gradient, which for tau and s
+    # turns with the relative velocity (its vertical part scaled by rho^2), so two noisy
+    # pictures can put ``+l`` on opposite sides; the line of sight both see alike. With
+    # the truth, still exactly antisymmetric. A tie (``l`` along the line of sight) keeps
+    # ``+l``. Passive intruders as ``LOS_RIGHT``.
+    LOS_SIDE = "los_side"
 
 
 class TieBreak(Enum):

@@ -163,6 +163,10 @@ def sliding_directions(
     h_sign = np.where(tie, tie_sign, _sign(proj))
     if params.sign_by is SignBy.LOS_RIGHT:
         h_sign = np.where(coop, 1.0, h_sign)
+    elif params.sign_by is SignBy.LOS_SIDE:
+        # l . (r x z) = l_x r_y - l_y r_x: odd in (i, j) twice over, so even.
+        side = _sign(l_hat[..., 0] * r[..., 1] - l_hat[..., 1] * r[..., 0])
+        h_sign = np.where(coop, np.where(side == 0.0, 1.0, side), h_sign)
     if params.sign_by is SignBy.MISS or params.passive_by_miss:
         w = (lay.oth3(vel_mps) if vel_oth is None else vel_oth) - vel_mps[..., :, None, :]
         m_sign, m_tie = _miss_signs(l_hat, r, w, tie_sign, params)
