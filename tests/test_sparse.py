@@ -23,47 +23,27 @@ from acas_fdm.logic.sliding import MODE_NONE
 from acas_fdm.neighbours import layout_within, pairs_within
 from acas_fdm.scenario import Model
 from acas_fdm.simulation import RunResult, run_batch
-from acas_fdm.units import FT, KT, NM
-from tests.test_batch import LOGIC_OPTIONS
+from acas_fdm.units import NM
+from tests.test_batch import LOGIC_OPTIONS, _random_runs
 
 ROOT = Path(__file__).resolve().parent.parent
 SFF_OPTIONS = [p for p in LOGIC_OPTIONS if p.resolver not in (Resolver.MVP, Resolver.VO)]
 
 
 def _traffic(rng: np.random.Generator, runs: int, n: int, side_m: float) -> tuple[Traffic, Plan]:
-    """``runs`` pictures of n aircraft spread over a square of ``side_m``: most pairs
-    beyond range, some close enough to interact."""
-    pos = np.stack(
-        [
-            rng.uniform(0.0, side_m, (runs, n)),
-            rng.uniform(0.0, side_m, (runs, n)),
-            rng.choice([29000 * FT, 30000 * FT, 31000 * FT], (runs, n))
-            + rng.uniform(-300 * FT, 300 * FT, (runs, n)),
-        ],
-        axis=-1,
+    """``runs`` pictures of n aircraft (the batch tests' draws) spread over a square of
+    ``side_m``: most pairs beyond range, some close enough to interact; each flying to a
+    waypoint 100 NM ahead."""
+    traffic, plan = _random_runs(rng, runs, n)
+    pos = traffic.pos_m.copy()
+    pos[..., :2] = (pos[..., :2] + 15 * NM) * (side_m / (30 * NM))
+    track = traffic.vel_mps[..., :2] / np.linalg.norm(traffic.vel_mps[..., :2], axis=-1)[..., None]
+    target = plan.target_m.copy()
+    target[..., :2] = pos[..., :2] + 100 * NM * track
+    assert plan.leg_start_m is not None
+    return replace(traffic, pos_m=pos), replace(
+        plan, target_m=target, leg_start_m=pos[..., :2] - 10 * NM
     )
-    hdg = rng.uniform(0, 2 * np.pi, (runs, n))
-    spd = rng.uniform(380 * KT, 460 * KT, (runs, n))
-    vz = rng.choice([0.0, 5.0, -8.0, 1.0], (runs, n))
-    vel = np.stack([spd * np.sin(hdg), spd * np.cos(hdg), vz], axis=-1)
-    traffic = Traffic(
-        pos_m=pos,
-        vel_mps=vel,
-        acc_mps2=rng.uniform(-1.0, 1.0, (runs, n, 3)),
-        cooperative=rng.uniform(size=(runs, n)) < 0.7,
-        address=rng.permutation(runs * n).reshape(runs, n).astype(np.int64) + 0xA00000,
-    )
-    ahead = pos[..., :2] + 100 * NM * np.stack([np.sin(hdg), np.cos(hdg)], axis=-1)
-    plan = Plan(
-        target_m=np.concatenate([ahead, np.full((runs, n, 1), 30000 * FT)], axis=-1),
-        has_target=rng.uniform(size=(runs, n)) < 0.9,
-        speed_mps=spd,
-        planned_vs_mps=np.full((runs, n), 8.0),
-        leg_start_m=pos[..., :2] - 10 * NM,
-        planned_alt_m=pos[..., 2] + rng.uniform(-800.0, 800.0, (runs, n)),
-        start_alt_m=pos[..., 2] + rng.uniform(-800.0, 800.0, (runs, n)),
-    )
-    return traffic, plan
 
 
 def _scatter(avo: Avoidance, field: np.ndarray, n: int) -> np.ndarray:
