@@ -392,3 +392,32 @@ def test_dask_same_rows_as_local(tmp_path: Path, dask_cluster: str) -> None:
     assert (tmp_path / "dask" / "cells.csv").read_text() == (
         tmp_path / "local" / "cells.csv"
     ).read_text()
+
+
+def test_a_traffic_sweep_runs_on_dask_unchanged(tmp_path: Path, dask_cluster: str) -> None:
+    """Issue 12: generated traffic (sparse pairs from 24 aircraft) swept over seeds on Dask
+    gives the local rows."""
+    text = (ROOT / "scenarios" / "traffic-1000.toml").read_text()
+    text = text.replace("duration_s = 3600.0", "duration_s = 60.0").replace("n = 1000", "n = 40")
+    base = tmp_path / "traffic.toml"
+    base.write_text(text)
+    path = _write(
+        tmp_path,
+        f"""
+        [sweep]
+        name = "traffic"
+        base = "{base.as_posix()}"
+        seeds = 2
+        models = "pointmass"
+
+        [sweep.vary]
+        "generator.n" = [30, 40]
+        """,
+    )
+    sweep.run_sweep(path, out_dir=tmp_path / "local", workers=1, progress=False, plot=False)
+    sweep.run_sweep(
+        path, out_dir=tmp_path / "dask", scheduler=dask_cluster, progress=False, plot=False
+    )
+    local = _rows(tmp_path / "local" / "runs.csv")
+    assert len(local) == 4 and all(r["status"] == "ok" for r in local)
+    assert _without_wall(_rows(tmp_path / "dask" / "runs.csv")) == _without_wall(local)
