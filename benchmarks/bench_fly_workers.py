@@ -8,7 +8,14 @@ their ratio, and the same for the best (least disturbed) run of each. The report
 are compared: they must be byte-identical (``run.csv``, which holds the wall time, aside).
 
     python benchmarks/bench_fly_workers.py [--scenario scenarios/convergence-16.toml]
-        [--repeats 3] [--workers 2]
+        [--repeats 3] [--workers 2] [--ceiling]
+
+``--ceiling`` (issue 12): also the machine's ceiling for the same work, measured in the same
+run: the scenario's aircraft split into ``--workers`` scenarios of as many aircraft each
+(``validate --dump``, then the aircraft list cut), flown as that many independent ``fly``
+processes at once with one worker each (no communication at all); the ceiling's speed-up is
+the one-process time over theirs, and the figure is ours over it (goal >= 0.93: a whole
+``fly`` with 2 workers within 7 % of two independent processes).
 """
 
 from __future__ import annotations
@@ -17,13 +24,18 @@ import argparse
 import filecmp
 import os
 import statistics
+import subprocess
 import sys
 import tempfile
+import time
+import tomllib
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from bench_fly_overhead import timed
+
+from acas_fdm.io.toml_write import dumps
 
 ROOT = Path(__file__).resolve().parent.parent
 REPORTS = ("trajectory.csv", "events.csv", "pairs.csv", "summary.csv")
@@ -35,20 +47,54 @@ def fly(scenario: Path, workers: int, out: Path) -> float:
                   "jsbsim", "--workers", str(workers), "--out", str(out), "--quiet"])  # fmt: skip
 
 
+def split(scenario: Path, parts: int, folder: Path) -> list[Path]:
+    """The scenario's aircraft (as a generator drew them) in ``parts`` plain scenarios."""
+    plain = folder / "plain.toml"
+    subprocess.run([sys.executable, "-m", "acas_fdm.cli", "validate", str(scenario), "--dump",
+                    str(plain)], check=True, stdout=subprocess.DEVNULL)  # fmt: skip
+    doc = tomllib.loads(plain.read_text())
+    aircraft = doc.pop("aircraft")
+    out = []
+    for k in range(parts):
+        part = {**doc, "aircraft": aircraft[k::parts]}
+        path = folder / f"part-{k}.toml"
+        path.write_text(dumps(part))
+        out.append(path)
+    return out
+
+
+def fly_together(scenarios: list[Path], folder: Path) -> float:
+    """Wall seconds of independent one-worker JSBSim ``fly`` processes run at once."""
+    t0 = time.perf_counter()
+    procs = []
+    for sc in scenarios:
+        cmd = [sys.executable, "-m", "acas_fdm.cli", "fly", str(sc), "--model", "jsbsim",
+               "--out", str(folder / sc.stem), "--quiet"]  # fmt: skip
+        procs.append(subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+    if any(p.wait() != 0 for p in procs):
+        raise SystemExit("a ceiling process failed")
+    return time.perf_counter() - t0
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", type=Path, default=ROOT / "scenarios" / "convergence-16.toml")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--ceiling", action="store_true", help="also the independent processes")
     args = ap.parse_args()
     n = args.workers
     times: dict[int, list[float]] = {1: [], n: []}
+    ceiling: list[float] = []
     load0 = os.getloadavg()
     with tempfile.TemporaryDirectory() as tmp:
         outs = {w: Path(tmp) / f"workers-{w}" for w in times}
+        parts = split(args.scenario, n, Path(tmp)) if args.ceiling else []
         for r in range(args.repeats):
             for w in (1, n) if r % 2 == 0 else (n, 1):
                 times[w].append(fly(args.scenario, w, outs[w]))
+            if parts:
+                ceiling.append(fly_together(parts, Path(tmp) / "ceiling"))
         same = all(filecmp.cmp(outs[1] / f, outs[n] / f, shallow=False) for f in REPORTS)
     load1 = os.getloadavg()
     a, b = statistics.median(times[1]), statistics.median(times[n])
@@ -60,6 +106,11 @@ def main() -> int:
     print(f"{'wall s, best':<14}{lo1:12.2f}{lo2:12.2f}{lo1 / lo2:10.3f}")
     print("each run (s): " + "; ".join(f"workers={w}: " + ", ".join(f"{t:.2f}" for t in ts)
                                        for w, ts in times.items()))  # fmt: skip
+    if ceiling:
+        c = statistics.median(ceiling)
+        print(f"ceiling: {n} independent processes of 1/{n} of the aircraft, median {c:.2f} s "
+              f"(speed-up {a / c:.3f}); ours / ceiling {(a / b) / (a / c):.3f} (median), "
+              f"{(lo1 / lo2) / (lo1 / min(ceiling)):.3f} (best runs)")  # fmt: skip
     print(f"reports identical: {'yes' if same else 'NO'}")
     return 0 if same else 1
 
