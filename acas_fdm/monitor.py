@@ -22,6 +22,7 @@ from acas_fdm.units import DEG, FPM, FT
 
 F64 = NDArray[np.float64]
 B = NDArray[np.bool_]
+I64 = NDArray[np.int64]
 
 NMAC_H_M = 500.0 * FT
 NMAC_V_M = 100.0 * FT
@@ -186,16 +187,21 @@ class SeparationMonitor:
         if self._prev_pos is not None:
             self._prev_pos = self._prev_pos[keep]
 
+    def _upper_slots(self, pp: PairParameters) -> tuple[I64, B]:
+        """The intruder ``j`` (within its run) of every slot of a sparse layout, (runs, N,
+        K), and which slots hold a pair i < j."""
+        lay = pp.layout
+        assert lay.index is not None and lay.valid is not None
+        runs = lay.index.shape[0]
+        j = lay.index - (np.arange(runs, dtype=np.int64) * self.n)[:, None, None]
+        return j, lay.valid & (j > np.arange(self.n, dtype=np.int64)[None, :, None])
+
     def _current(self, pp: PairParameters) -> NDArray[np.int64]:
         """Sparse: the codes ``i * n + j`` (i < j) of the pairs in the layout's slots in
         any run, sorted, added to the known pairs if new."""
-        lay = pp.layout
-        assert lay.index is not None and lay.valid is not None
         n = self.n
-        runs = lay.index.shape[0]
-        j = lay.index - (np.arange(runs, dtype=np.int64) * n)[:, None, None]
+        j, upper = self._upper_slots(pp)
         i = np.broadcast_to(np.arange(n, dtype=np.int64)[None, :, None], j.shape)
-        upper = lay.valid & (j > i)
         codes = np.unique(i[upper] * n + j[upper])
         known = self.iu * n + self.ju
         new = codes[~np.isin(codes, known, assume_unique=True)]
@@ -213,16 +219,11 @@ class SeparationMonitor:
         """(runs, pairs of ``codes``) inside a protection volume, from a sparse layout's
         slots (pairs out of them are beyond range: in none)."""
         p = self.params
-        lay = pp.layout
-        assert lay.index is not None and lay.valid is not None
-        n = self.n
-        runs = lay.index.shape[0]
-        j = lay.index - (np.arange(runs, dtype=np.int64) * n)[:, None, None]
-        i = np.arange(n, dtype=np.int64)[None, :, None]
+        j, upper = self._upper_slots(pp)
         inside = (pp.tau < p.tau0_s) | (pp.s < p.s0_s) | (pp.d < p.h0_m)
-        b, ii, k = np.nonzero(lay.valid & (j > i) & inside)
-        out = np.zeros((runs, len(codes)), dtype=bool)
-        out[b, np.searchsorted(codes, ii * n + j[b, ii, k])] = True
+        b, ii, k = np.nonzero(upper & inside)
+        out = np.zeros((j.shape[0], len(codes)), dtype=bool)
+        out[b, np.searchsorted(codes, ii * self.n + j[b, ii, k])] = True
         return out
 
     def update(self, time_s: float, pos_m: F64, pp: PairParameters) -> list[list[Event]]:

@@ -27,7 +27,7 @@ MARGIN_M = 1.0
 def pairs_within(pos_m: F64, radius_m: float | F64) -> tuple[I64, I64]:
     """Flat indices (``run * N + i``, first < second) of the unordered pairs of each run
     of ``pos_m`` (..., N, 3) closer than ``radius_m`` (a scalar or one per run) plus the
-    margin, sorted."""
+    margin, in no particular order (``from_pairs`` sorts them)."""
     n = pos_m.shape[-2]
     flat = np.ascontiguousarray(pos_m).reshape(-1, n, 3)
     runs = flat.shape[0]
@@ -41,8 +41,7 @@ def pairs_within(pos_m: F64, radius_m: float | F64) -> tuple[I64, I64]:
         seconds.append(found[:, 1].astype(np.int64) + b * n)
     first = np.concatenate(firsts) if firsts else np.zeros(0, dtype=np.int64)
     second = np.concatenate(seconds) if seconds else np.zeros(0, dtype=np.int64)
-    order = np.lexsort((second, first))
-    return first[order], second[order]
+    return first, second
 
 
 def layout_within(pos_m: F64, radius_m: float | F64) -> Layout:

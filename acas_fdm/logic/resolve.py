@@ -236,7 +236,7 @@ def _avoiding_pairs_only(
         t_rows,
         params,
         u_rows,
-        vis_r & in_use[:, None, None],
+        rows_lay.offdiag,
         fade_r,
         (rows, 1, 1),
     )
