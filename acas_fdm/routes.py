@@ -199,6 +199,27 @@ class Routes:
             leg_start_m=leg_start,
         )
 
+    def intent_altitude(self, pos_m: F64) -> F64:
+        """Per aircraft, the target altitude it would broadcast (an ADS-B target-state
+        report's selected altitude): where its present climb or descent along the route
+        ends. From the next waypoint's altitude on, the run of waypoints that keep going
+        the same way (up or down from the aircraft's altitude ``pos_m[:, 2]``); the held
+        altitude once the route is flown."""
+        k = np.minimum(self.idx, self.last)
+        alt = self.wps[self.rows, k, 2].copy()
+        sense = np.sign(alt - pos_m[:, 2])
+        going = (sense != 0.0) & ~self.done
+        for _ in range(int(self.count.max(initial=0))):
+            nxt = np.minimum(k + 1, self.last)
+            alt_next = self.wps[self.rows, nxt, 2]
+            go_on = going & (nxt > k) & ((alt_next - alt) * sense > 0.0)
+            if not go_on.any():
+                break
+            alt = np.where(go_on, alt_next, alt)
+            k = np.where(go_on, nxt, k)
+            going = go_on
+        return np.where(self.done, self.hold_alt, alt)
+
     def advance_plan_altitude(self, cycle_s: float) -> None:
         """Fly the planned altitude profile alone (no avoidance) for one cycle."""
         tgt = self.plan().target_m[:, 2]

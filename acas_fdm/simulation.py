@@ -434,6 +434,11 @@ def run_batch(
                     cooperative=cooperative.reshape(shape),
                     address=address.reshape(shape),
                     perceived=perceived,
+                    intent_alt_m=(
+                        routes.intent_altitude(state.pos_m).reshape(shape)
+                        if params.use_intent
+                        else None
+                    ),
                 )
                 accel_b, avo = commands(
                     traffic,

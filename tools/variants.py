@@ -85,6 +85,9 @@ VARIANTS: dict[str, dict[str, Any]] = {
     # not every pair within range (issue 9, round 13: the two-intruder encounters).
     "crowd": {"crowd_by_miss": True},
     "crowd2": {"crowd_by_miss": True, "vertical_band_max_threats": 2},
+    # Intent (issue 10): the release predicts the miss with both aircraft levelling off at
+    # their broadcast target altitudes (round 16).
+    "intent": {"use_intent": True},
     "band1400": {"vertical_band_ft": 1400.0},
     "band1900": {"vertical_band_ft": 1900.0},
     "band3000": {"vertical_band_ft": 3000.0},

@@ -157,6 +157,12 @@ class LogicParams:
     # aircraft will conflict with, its predicted miss under ``release_miss_high`` h0 (the
     # far traffic every pair within range is a threat of does not make a crowd).
     crowd_by_miss: bool = False
+    # Intent (issue 10): every aircraft broadcasts its target altitude, where its present
+    # climb or descent ends (ADS-B target-state reports: ``Traffic.intent_alt_m``), and
+    # the release predicts each pair's miss with both aircraft levelling off there (a
+    # climb that will stop short of the other's level is not a conflict) instead of on
+    # straight lines. Off: the straight-line prediction (the paper's).
+    use_intent: bool = False
     # Passive intruders signed by the predicted miss (as ``SignBy.MISS``) whatever
     # ``sign_by``: the own aircraft takes full responsibility and never manoeuvres so as
     # to reduce the predicted miss distance.

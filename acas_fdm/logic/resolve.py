@@ -50,6 +50,10 @@ class Traffic:
     # slots); None: every aircraft sees the truth. With it, pos/vel/acc above are each
     # aircraft's estimate of its own state.
     perceived: Perceived | None = None
+    # (N,) each aircraft's broadcast target altitude (intent: where its present climb or
+    # descent ends), NaN where none is broadcast; None: no intent at all. Used with
+    # ``LogicParams.use_intent``.
+    intent_alt_m: F64 | None = None
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -130,7 +134,8 @@ def avoidance(
         # approach, q ~ 0, is still avoided).
         dw = np.sqrt(np.einsum("...ijk,...ijk->...ij", pp.w * scale_vector(params), pp.w))
         avoiding &= pp.q <= params.grad_guard * pp.d * dw
-    fade = release(pp, pp, pot.u_raw, visible, params)
+    levels = intent_levels(traffic, pp) if params.use_intent else None
+    fade = release(pp, pp, pot.u_raw, visible, params, levels)
     if fade is not None:
         avoiding &= fade > 0.0
     if not avoiding.any():
@@ -329,13 +334,117 @@ def _pair_forces(
     return pair_force, np.where(avoiding, mode, MODE_NONE)
 
 
+@dataclass(frozen=True, slots=True)
+class Levels:
+    """When each aircraft of every pair levels off at its broadcast target altitude, as
+    the own aircraft sees it (s from now; inf: it does not, on the prediction), and the
+    vertical speeds it levels off from: (..., N, 1) for the own aircraft, (..., N, K) for
+    the intruder of each slot."""
+
+    t_own_s: F64
+    t_oth_s: F64
+    vz_own_mps: F64
+    vz_oth_mps: F64
+
+
+def level_times(z_m: F64, vz_mps: F64, intent_alt_m: F64) -> F64:
+    """Time until each aircraft reaches its target altitude ``intent_alt_m`` at its
+    present vertical speed: finite only when it is climbing or descending towards it (not
+    level, not moving away from it, not without intent: NaN), inf otherwise."""
+    dz = intent_alt_m - z_m
+    with np.errstate(invalid="ignore", divide="ignore"):
+        toward = (dz * vz_mps > 0.0) & (np.abs(vz_mps) > LEVEL_VS_MPS)
+        return np.where(toward, dz / np.where(toward, vz_mps, 1.0), np.inf)
+
+
+# Below this vertical speed an aircraft counts as level (no levelling off to predict).
+LEVEL_VS_MPS = 0.1
+
+
+def intent_levels(traffic: Traffic, pp: PairParameters) -> Levels | None:
+    """The :class:`Levels` of every pair from the broadcast target altitudes of
+    ``traffic`` (None without intent). With the truth, the intruder's values are its own
+    (read through the layout), so that (i, j) and (j, i) see the same two times; with
+    surveillance, the intruder's level time is from its track (position, velocity)."""
+    intent = traffic.intent_alt_m
+    if intent is None:
+        return None
+    lay = pp.layout
+    z, vz = traffic.pos_m[..., 2], traffic.vel_mps[..., 2]
+    t = level_times(z, vz, intent)
+    if traffic.perceived is None:
+        t_oth, vz_oth = lay.oth(t), lay.oth(vz)
+    else:
+        z_oth = traffic.pos_m[..., :, None, 2] + pp.r[..., 2]
+        vz_oth = pp.vel_oth[..., 2]
+        t_oth = level_times(z_oth, vz_oth, lay.oth(intent))
+    shape = pp.d.shape
+    return Levels(
+        t_own_s=t[..., :, None],
+        t_oth_s=np.broadcast_to(t_oth, shape),
+        vz_own_mps=vz[..., :, None],
+        vz_oth_mps=np.broadcast_to(vz_oth, shape),
+    )
+
+
+def predicted_miss2(pp: PairParameters, params: LogicParams, levels: Levels | None = None) -> F64:
+    """(N, K) squared scaled miss distance of every pair: the minimum over t >= 0 of
+    ``d(t)^2``, on straight lines (``sqrt(d^2 - q^2 / (w^T D w))`` for a closing pair,
+    ``d`` for a parting one), or with ``levels``, each aircraft flying straight until it
+    levels off at its target altitude and level after (three pieces, each a quadratic in
+    t, minimised in closed form). Symmetric in (i, j), bit for bit, with the truth."""
+    if levels is None:
+        dw = pp.w * scale_vector(params)
+        wdw = np.einsum("...ijk,...ijk->...ij", dw, pp.w)
+        closing = (pp.q < 0.0) & (wdw > 0.0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(closing, pp.d2 - pp.q * pp.q / np.where(closing, wdw, 1.0), pp.d2)
+    rho2 = params.rho**2
+    rx, ry, rz = pp.r[..., 0], pp.r[..., 1], pp.r[..., 2]
+    wx, wy, wz = pp.w[..., 0], pp.w[..., 1], pp.w[..., 2]
+    t_a = np.minimum(levels.t_own_s, levels.t_oth_s)
+    t_b = np.maximum(levels.t_own_s, levels.t_oth_s)
+    # The relative vertical speed once the first one is level.
+    wz1 = np.where(
+        levels.t_own_s < levels.t_oth_s,
+        levels.vz_oth_mps,
+        np.where(levels.t_oth_s < levels.t_own_s, -levels.vz_own_mps, 0.0),
+    )
+    fa, fb = np.isfinite(t_a), np.isfinite(t_b)
+    ta, tb = np.where(fa, t_a, 0.0), np.where(fb, t_b, 0.0)
+    z_a = rz + wz * ta
+    z_b = z_a + wz1 * (tb - ta)
+
+    def piece(t0: F64 | float, length: F64 | float, z0: F64, vz: F64 | float) -> F64:
+        px, py = rx + wx * t0, ry + wy * t0
+        a = wx * wx + wy * wy + rho2 * vz * vz
+        b = px * wx + py * wy + rho2 * z0 * vz
+        with np.errstate(divide="ignore", invalid="ignore"):
+            u = np.where(a > 0.0, -b / np.where(a > 0.0, a, 1.0), 0.0)
+        u = np.minimum(np.maximum(u, 0.0), length)
+        qx, qy, qz = px + wx * u, py + wy * u, z0 + vz * u
+        return qx * qx + qy * qy + rho2 * qz * qz
+
+    with np.errstate(invalid="ignore"):
+        best = piece(0.0, t_a, rz, wz)
+        best = np.minimum(best, np.where(fa, piece(ta, t_b - t_a, z_a, wz1), np.inf))
+        best = np.minimum(best, np.where(fb, piece(tb, np.inf, z_b, 0.0), np.inf))
+    return best
+
+
 def release(
-    pp: PairParameters, judged: PairParameters, u_raw: F64, visible: B, params: LogicParams
+    pp: PairParameters,
+    judged: PairParameters,
+    u_raw: F64,
+    visible: B,
+    params: LogicParams,
+    levels: Levels | None = None,
 ) -> F64 | None:
     """(N, N) factor on each pair's force (:func:`release_fade` of the pairs ``judged``,
-    the actual ones or as if flying level), 1 for pairs in a crowd when
-    ``release_isolated_only``; None when the release is off. Symmetric in (i, j)."""
-    fade = release_fade(judged, params)
+    the actual ones or as if flying level; ``levels``: with the intent), 1 for pairs in a
+    crowd when ``release_isolated_only``; None when the release is off. Symmetric in
+    (i, j)."""
+    fade = release_fade(judged, params, levels)
     if fade is None or not params.release_isolated_only:
         return fade
     # Only a pair alone: neither aircraft has another threat (judged alike by both, from
@@ -352,22 +461,20 @@ def release(
     return np.where((others_own > 0) | (others_oth > 0), 1.0, fade)
 
 
-def release_fade(pp: PairParameters, params: LogicParams) -> F64 | None:
+def release_fade(
+    pp: PairParameters, params: LogicParams, levels: Levels | None = None
+) -> F64 | None:
     """(N, N) factor on each pair's force from its predicted miss distance (see
     ``LogicParams.release_miss_low``), symmetric in (i, j); None when the release is off.
 
-    The miss is the scaled distance at the closest point of approach of the straight-line
-    prediction, ``sqrt(d^2 - q^2 / (w^T D w))`` for a closing pair, ``d`` for a parting one.
+    The miss is :func:`predicted_miss2`'s: the scaled distance at the closest point of
+    approach of the straight-line prediction, or with ``levels`` of the prediction where
+    each aircraft levels off at its broadcast target altitude.
     """
     lo, hi = params.release_miss_low, params.release_miss_high
     if hi <= lo:
         return None
-    dw = pp.w * scale_vector(params)
-    wdw = np.einsum("...ijk,...ijk->...ij", dw, pp.w)
-    closing = (pp.q < 0.0) & (wdw > 0.0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        miss2 = np.where(closing, pp.d2 - pp.q * pp.q / np.where(closing, wdw, 1.0), pp.d2)
-    miss = np.sqrt(np.maximum(miss2, 0.0))
+    miss = np.sqrt(np.maximum(predicted_miss2(pp, params, levels), 0.0))
     return np.clip((hi * params.h0_m - miss) / ((hi - lo) * params.h0_m), 0.0, 1.0)
 
 
