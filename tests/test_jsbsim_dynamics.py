@@ -440,3 +440,55 @@ def test_untrimmable_condition_in_the_worker_share() -> None:
         # The pool is still in step: a good fleet resets and flies.
         state = dyn.reset(initial[:1] * 2, envs[:1] * 2)
         assert state.n == 2
+
+
+def test_runnable_tasks_reads_the_machine() -> None:
+    from acas_fdm.dynamics import jsbsim_workers as jw
+
+    n = jw.runnable_tasks()
+    if Path("/proc/loadavg").is_file():
+        assert n is not None and n >= 1  # this process, at least
+    assert jw.cores() >= 1
+
+
+@pytest.mark.parametrize("crowded", [False, True])
+def test_barrier_wait_spins_only_on_a_spare_cpu(
+    crowded: bool, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import multiprocessing as mp
+    import threading
+
+    from acas_fdm.dynamics import jsbsim_workers as jw
+
+    reads: list[int] = []
+
+    def runnable() -> int:
+        reads.append(1)
+        return 99 if crowded else 1
+
+    monkeypatch.setattr(jw, "runnable_tasks", runnable)
+    ours, theirs = mp.Pipe()
+    sender = threading.Timer(0.03, theirs.send, args=("state",))
+    sender.start()
+    try:
+        jw._await(ours, 1.0, 2)
+        assert ours.recv() == "state"
+    finally:
+        sender.join()
+        ours.close()
+        theirs.close()
+    # Crowded: one look, then a blocking wait; else a spin that looks again every 2 ms.
+    assert len(reads) == 1 if crowded else len(reads) >= 2
+
+
+def test_workers_on_a_crowded_machine_give_identical_states(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from acas_fdm.dynamics import jsbsim_workers as jw
+
+    types = [TYPES[i % len(TYPES)] for i in range(3)]
+    initial = [start(i, t, 29000.0 + 1000.0 * i, 0.75) for i, t in enumerate(types)]
+    ref = _weave(initial, 1)
+    monkeypatch.setattr(jw, "runnable_tasks", lambda: 99)  # every wait blocks (forked too)
+    for a, b in zip(ref, _weave(initial, 2), strict=True):
+        _assert_same(a, b)

@@ -85,27 +85,75 @@ CHILD_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
 # which a vCPU halted cost ~13 ms of wall and ~20 ms of CPU, the price of a halted vCPU
 # coming back, not of the ~80 us pipe round trip.
 SPIN_S = 0.05
+# On a busy machine a spinning wait takes a CPU from a task that needs it: from the other side
+# of the barrier when it shares a CPU with another job (the spinner's CPU looks busy, so the
+# scheduler does not move that job onto it). So a wait spins only while no more tasks are
+# runnable than there are CPUs (``/proc/loadavg``, read at once and then every this long,
+# ~10 us a read) and blocks otherwise; :data:`ADAPTIVE_SPIN` False: always spin (as before).
+CROWD_CHECK_S = 0.002
+ADAPTIVE_SPIN = True
 STEP_COST = {"737": 1.0, "787-8": 1.14, "A320": 1.2, "B747": 1.02, "MD11": 0.98}
 
 
-def _await(conn: Connection, spin_s: float) -> None:
+def runnable_tasks() -> int | None:
+    """Tasks runnable on the machine right now, this one included (Linux ``/proc/loadavg``'s
+    fourth field, ``running/total``); None where it cannot be read."""
+    try:
+        with open("/proc/loadavg", "rb") as f:
+            return int(f.read().split()[3].split(b"/")[0])
+    except (OSError, IndexError, ValueError):
+        return None
+
+
+def cores() -> int:
+    """The CPUs this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
+def _crowded(n_cores: int) -> bool:
+    """More tasks want a CPU than there are CPUs: a spinning wait would take one from them
+    (:data:`SPIN_S`). Unknown (no ``/proc``): not crowded."""
+    n = runnable_tasks()
+    return n is not None and n > n_cores
+
+
+def _await(conn: Connection, spin_s: float, n_cores: int = 0) -> None:
     """Return when ``conn`` has something to read: poll it in a busy loop for up to ``spin_s``,
     then block. A vCPU that halts at every cycle barrier comes back slower on this VM (see
-    :data:`SPIN_S`), so a short wait is spun, not slept."""
-    deadline = time.perf_counter() + spin_s
+    :data:`SPIN_S`), so a short wait is spun, not slept, but only while the machine has a
+    CPU to spare: with ``n_cores`` given, the wait blocks at once (and a spin stops, checked
+    every :data:`CROWD_CHECK_S`) when more tasks are runnable than there are CPUs, so that
+    the other side of the barrier (or whatever else runs) gets the CPU and the scheduler can
+    move a task to it."""
+    if conn.poll(0.0):
+        return
+    now = time.perf_counter()
+    deadline = now + spin_s
+    check = now  # the first check at once
     while not conn.poll(0.0):
-        if time.perf_counter() >= deadline:
-            conn.poll(None)
-            return
+        now = time.perf_counter()
+        if now >= deadline:
+            break
+        if n_cores and now >= check:
+            if _crowded(n_cores):
+                break
+            check = now + CROWD_CHECK_S
+    else:
+        return
+    conn.poll(None)
 
 
-def _serve(conn: Connection, rate_hz: float) -> None:
-    """Worker loop: ('reset', starts, envelopes) | ('step', b, v, t, n, wind) | ('close',)."""
+def _serve(conn: Connection, rate_hz: float, spin_s: float = SPIN_S, n_cores: int = 0) -> None:
+    """Worker loop: ('reset', starts, envelopes) | ('step', b, v, t, n, wind) | ('close',);
+    waits as :func:`_await` with ``spin_s`` and ``n_cores``."""
     quiet_logger()  # imports jsbsim before the first request
     fleet = LocalFleet(rate_hz)
     try:
         while True:
-            _await(conn, SPIN_S)
+            _await(conn, spin_s, n_cores)
             msg = conn.recv()
             op = msg[0]
             try:
@@ -217,9 +265,11 @@ class WorkerPool:
         self._parts = workers
         self._conns: list[Connection] = []
         self._procs: list[Any] = []
+        self._cores = cores() if ADAPTIVE_SPIN else 0
         for _ in range(workers - 1 if in_process else workers):
             parent, child = ctx.Pipe()
-            proc = ctx.Process(target=_serve, args=(child, rate_hz), daemon=True)
+            args = (child, rate_hz, SPIN_S, self._cores)
+            proc = ctx.Process(target=_serve, args=args, daemon=True)
             with _child_environment():
                 proc.start()
             child.close()
@@ -251,7 +301,7 @@ class WorkerPool:
                 results.append(("error", str(exc)))
         for conn in self._conns:
             try:
-                _await(conn, SPIN_S)
+                _await(conn, SPIN_S, self._cores)
                 results.append(conn.recv())
             except (EOFError, OSError):
                 results.append(("error", "a JSBSim worker process died"))

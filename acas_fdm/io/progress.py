@@ -35,6 +35,15 @@ def _size() -> dict[str, int]:
     return {"ncols": size.columns or 100, "nrows": size.lines or 24}
 
 
+class _UnmonitoredBar(tqdm):
+    """A tqdm bar without tqdm's monitor thread (started by the first bar, even a disabled
+    one). A fly bar is updated every cycle, so it has nothing to watch; and with another
+    thread running, ``--workers`` would spawn its JSBSim workers instead of forking them
+    (:func:`acas_fdm.dynamics.jsbsim_workers.start_method`), ~0.3 s more start-up."""
+
+    monitor_interval = 0
+
+
 class FlyProgress:
     """The ``progress`` callback of :func:`acas_fdm.simulation.run`: ``(t_s, duration_s,
     los_pairs)`` each cycle. A context manager: the bar closes on leaving (also when the run
@@ -43,7 +52,7 @@ class FlyProgress:
     def __init__(self, name: str, duration_s: float, stream: TextIO, *, enabled: bool) -> None:
         self.enabled = enabled
         self._los = -1
-        self.bar = tqdm(
+        self.bar = _UnmonitoredBar(
             total=duration_s,
             desc=name,
             unit="sim-s",
