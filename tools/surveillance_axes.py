@@ -69,7 +69,7 @@ def summarise(runs: pd.DataFrame) -> pd.DataFrame:
     # The other cells (strata, ranges ...) pooled: one encounter per (cell, seed).
     others = [c for c in runs.columns[: list(runs.columns).index("seed")] if c not in fixed]
     pooled = runs.copy()
-    pooled["seed"] = pooled[others + ["seed"]].astype(str).agg("/".join, axis=1)
+    pooled["seed"] = pooled[[*others, "seed"]].astype(str).agg("/".join, axis=1)
     rows: list[dict[str, Any]] = []
     for pic, group in pooled.groupby("picture", sort=False):
         acc, lat, drop = pic.split("|")
