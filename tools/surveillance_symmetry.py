@@ -18,7 +18,7 @@ import time
 from dataclasses import replace
 
 from acas_fdm.io.scenario_file import load_scenario
-from acas_fdm.logic.params import SignBy
+from acas_fdm.logic.params import FleeBy, SignBy
 from acas_fdm.scenario import Model
 from acas_fdm.simulation import RunResult, run_batch
 from acas_fdm.surveillance import SurveillanceConfig
@@ -41,12 +41,18 @@ SOURCES = {
 
 
 def _fly(
-    name: str, config: SurveillanceConfig, seeds: int, sign_by: str | None = None
+    name: str,
+    config: SurveillanceConfig,
+    seeds: int,
+    sign_by: str | None = None,
+    flee_by: str | None = None,
 ) -> list[RunResult]:
     sc = load_scenario(f"scenarios/{name}.toml")
     sc = replace(sc, model=Model.POINTMASS, surveillance=config)
     if sign_by is not None:
         sc = replace(sc, logic=replace(sc.logic, sign_by=SignBy(sign_by)))
+    if flee_by is not None:
+        sc = replace(sc, logic=replace(sc.logic, flee_by=FleeBy(flee_by)))
     return run_batch([replace(sc, seed=s) for s in range(seeds)])
 
 
@@ -56,11 +62,12 @@ def main() -> None:
     ap.add_argument("scenarios", nargs="+")
     ap.add_argument("--seeds", type=int, default=50)
     ap.add_argument("--sign-by", choices=[s.value for s in SignBy], help="[logic] sign_by")
+    ap.add_argument("--flee-by", choices=[f.value for f in FleeBy], help="[logic] flee_by")
     args = ap.parse_args()
     for name in args.scenarios:
         if args.what == "seeds":
             t0 = time.perf_counter()
-            rs = _fly(name, ADSB, args.seeds, args.sign_by)
+            rs = _fly(name, ADSB, args.seeds, args.sign_by, args.flee_by)
             h = [r.incompatible_h_pairs for r in rs]
             print(
                 f"{name}: n={len(rs[0].aircraft)} seeds={args.seeds} "
@@ -75,7 +82,7 @@ def main() -> None:
             )
         else:
             for label, config in SOURCES.items():
-                rs = _fly(name, config, args.seeds, args.sign_by)
+                rs = _fly(name, config, args.seeds, args.sign_by, args.flee_by)
                 print(f"{name}: {label}: {[r.incompatible_h_pairs for r in rs]}", flush=True)
 
 

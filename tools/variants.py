@@ -88,6 +88,10 @@ VARIANTS: dict[str, dict[str, Any]] = {
     # Intent (issue 10): the release predicts the miss with both aircraft levelling off at
     # their broadcast target altitudes (round 16).
     "intent": {"use_intent": True},
+    # Symmetry under noise (issue 10, round 17): the horizontal sense and the repulsive
+    # share both taken about the line of sight, which two noisy pictures see alike.
+    "symlos": {"sign_by": "los_side", "flee_by": "los"},
+    "fleelos": {"flee_by": "los"},
     "band1400": {"vertical_band_ft": 1400.0},
     "band1900": {"vertical_band_ft": 1900.0},
     "band3000": {"vertical_band_ft": 3000.0},

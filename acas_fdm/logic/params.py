@@ -46,6 +46,17 @@ class SignBy(Enum):
     LOS_SIDE = "los_side"
 
 
+class FleeBy(Enum):
+    """Which way the repulsive share of the horizontal force (``repulsive_blend_rad``) points."""
+
+    GRADIENT = "gradient"  # away along the horizontal part of -grad U (the potential's)
+    # Away from the intruder along the horizontal line of sight (-r): where the gradient
+    # is nearly vertical (tau / s of pairs some thousand feet apart, whose vertical part is
+    # scaled by rho^2) its horizontal direction is the pictures' rounding, the line of
+    # sight both aircraft see alike. Odd in (i, j), as the gradient's.
+    LOS = "los"
+
+
 class TieBreak(Enum):
     """Tie-break when the signing vector has no component along l (both sides agree)."""
 
@@ -137,6 +148,7 @@ class LogicParams:
     # sliding force). A repulsive share keeps a many-aircraft roundabout from tightening
     # into a ring (the ring trap); the pair stays symmetrical (both terms are odd).
     repulsive_blend_rad: float = 0.3
+    flee_by: FleeBy = FleeBy.GRADIENT
     # Extra tilt where the sliding line is along the pair's mean velocity (nearly parallel
     # converging aircraft: sliding would be a speed change an airliner cannot make);
     # scaled by |l . mean velocity direction|, a symmetric function of the pair.

@@ -21,7 +21,7 @@ from acas_fdm.logic.field import (
     scale_vector,
 )
 from acas_fdm.logic.pairs import G, Layout, dense
-from acas_fdm.logic.params import LevelOff, LogicParams, Resolver, Saturation
+from acas_fdm.logic.params import FleeBy, LevelOff, LogicParams, Resolver, Saturation
 from acas_fdm.logic.sliding import (
     MODE_LEVEL_OFF,
     MODE_NONE,
@@ -297,7 +297,7 @@ def _pair_forces(
         unit, mode, level_speed = dirs.unit, dirs.mode, dirs.level_speed_mps
         if params.repulsive_blend_rad != 0.0 or params.adaptive_blend_rad != 0.0:
             # Flee along the horizontal part of -grad U, in the horizontal modes only.
-            flee = -pot.normal
+            flee = -pp.r if params.flee_by is FleeBy.LOS else -pot.normal
             flee[..., 2] = 0.0
             fx, fy = flee[..., 0], flee[..., 1]
             norm = np.sqrt(fx * fx + fy * fy + 0.0)[..., None]  # |flee| (z component 0)
