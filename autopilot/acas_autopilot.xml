@@ -31,6 +31,13 @@
                                                                -> fcs/elevator-cmd-norm
     throttle = throttle_trim + kp_v e_v + ki_v int(e_v),  e_v = clip(v_cmd - v, +-dv)
                                                                -> fcs/throttle-cmd-norm[i]
+  The autothrottle's integral is held while the throttle is at a stop (0 or 1) and its
+  error pushes it further (conditional integration, acas/ap/at-hold): it leaves idle as
+  soon as the speed falls through its command. Without it (issue 9) the integral wound up
+  at idle through a descent's overspeed and kept the throttle closed 30-40 s after the
+  speed had fallen below the command: the airliner decelerated 50 kt below it, its
+  vertical-speed PI lagged the ever larger lift it needed (-415 ft/min under a 0 ft/min
+  command) and it sank beyond the logic's vertical band, or below its minimum speed.
   The trim moves fcs/aileron-cmd-norm, fcs/pitch-trim-cmd-norm and the throttles, so the
   roll and pitch outputs (summed with those by every model's FCS) need no switch: the trim
   simply trims the aircraft with its autopilot. The models' own yaw dampers coordinate the
@@ -48,6 +55,9 @@
   <property value="0">acas/tas-cmd-kts</property>
   <property value="0">acas/vs-trim-fps</property>
   <property value="0">acas/throttle-trim-norm</property>
+  <!-- The autothrottle's anti-windup trigger (-1 during trim, 1: hold, 0: integrate),
+       written at the end of its channel, read by its integrator at the next step -->
+  <property value="-1">acas/ap/at-hold</property>
 
   <channel name="acas-references" execrate="${execrate_attitude}">
     <actuator name="acas/ap/bank-ref-rad">
@@ -159,7 +169,7 @@
       <kp>${speed_kp_norm_per_kt}</kp>
       <ki>${speed_ki_norm_per_kt_s}</ki>
       <kd>0.0</kd>
-      <trigger>acas/ap-integrator-trigger</trigger>
+      <trigger>acas/ap/at-hold</trigger>
     </pid>
     <summer name="acas/ap/throttle-cmd-norm">
       <input>acas/throttle-trim-norm</input>
@@ -173,6 +183,43 @@
       </test>
 ${throttle_outputs}
     </switch>
+    <!-- Hold the autothrottle's integral while the throttle is at a stop and the error
+         pushes it further (conditional integration): no wind-up at idle or full thrust -->
+    <fcs_function name="acas/ap/at-hold-calc">
+      <function>
+        <ifthen>
+          <lt><property>acas/ap-integrator-trigger</property><value>-0.5</value></lt>
+          <value>-1.0</value>
+          <ifthen>
+            <or>
+              <and>
+                <ge>
+                  <sum>
+                    <property>acas/throttle-trim-norm</property>
+                    <property>acas/ap/at-pi-norm</property>
+                  </sum>
+                  <value>1.0</value>
+                </ge>
+                <gt><property>acas/ap/tas-err-kts</property><value>0.0</value></gt>
+              </and>
+              <and>
+                <le>
+                  <sum>
+                    <property>acas/throttle-trim-norm</property>
+                    <property>acas/ap/at-pi-norm</property>
+                  </sum>
+                  <value>0.0</value>
+                </le>
+                <lt><property>acas/ap/tas-err-kts</property><value>0.0</value></lt>
+              </and>
+            </or>
+            <value>1.0</value>
+            <value>0.0</value>
+          </ifthen>
+        </ifthen>
+      </function>
+      <output>acas/ap/at-hold</output>
+    </fcs_function>
   </channel>
 
 </system>
