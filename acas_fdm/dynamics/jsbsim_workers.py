@@ -32,6 +32,13 @@ Measured on the 2-vCPU VM (16 airliners, cycle 10 s, ``benchmarks/bench_workers.
   spin for up to :data:`SPIN_S` before blocking; since then ``--workers 2`` flies 1.00-1.01
   of the speed of two independent processes with no communication at all (the
   benchmark's ceiling column; 1.75-1.95x over one process, as the host's speed drifts).
+- A busy machine: a spinning wait holds a CPU that another runnable task wants (a job of
+  someone else's, or the other side of the barrier sharing a CPU with one) and keeps the
+  scheduler from moving that task onto it, so a wait spins only while no more tasks are
+  runnable than there are CPUs (:func:`runnable_tasks`, :data:`ADAPTIVE_SPIN`) and blocks
+  otherwise; on an idle machine nothing changes. A barrier cannot win back what a busy
+  machine takes, though: a share that waits for the other one gives its CPU to the other
+  jobs, where independent processes would each keep theirs (docs/scale.md).
 
 Start-up: a spawned worker starts an interpreter and imports numpy, jsbsim and the package
 (~0.3 s of CPU here) before it can load its aircraft, which put the 16-airliner reset at
