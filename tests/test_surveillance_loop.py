@@ -269,7 +269,8 @@ def test_no_pair_turns_towards_the_other_under_noise(name: str, seeds: int) -> N
     strict=True,
     reason="known (docs/surveillance.md): in the 3-D polygon the horizontal signing of pairs "
     "2000+ ft apart follows the noisy picture (rho^2-scaled vertical rates), and the two "
-    "aircraft of a pair pick opposite sides; a remedy is a logic change (issue 10)",
+    "aircraft of a pair pick opposite sides with the shipped defaults; the remedy "
+    "(sign_by los_side + flee_by los, tests/test_symmetry_remedy.py) is off by default",
 )
 def test_no_pair_turns_towards_the_other_in_the_3d_polygon_under_noise() -> None:
     results = _noisy_seeds("convergence-8", 4)
