@@ -154,51 +154,33 @@ def test_a_climb_that_levels_off_short_of_the_other_is_released() -> None:
 def test_routes_target_altitude_is_where_the_climb_or_descent_ends(tmp_path: Path) -> None:
     """A stepped descent (the Lincoln routes' legs) broadcasts its last step, a climb its
     top, a level aircraft its level."""
-    text = """
-name = "intent-routes"
-duration_s = 60.0
-cycle_s = 1.0
-model = "pointmass"
 
-[[aircraft]]
-id = "D"
-type = "A320"
-x_nm = 0.0
-y_nm = 0.0
-alt_ft = 27000.0
-heading_deg = 0.0
-speed_kt = 400.0
-route = [
-  { x_nm = 0.0, y_nm = 10.0, alt_ft = 23000.0 },
-  { x_nm = 0.0, y_nm = 20.0, alt_ft = 22000.0 },
-  { x_nm = 0.0, y_nm = 30.0, alt_ft = 21000.0 },
-  { x_nm = 0.0, y_nm = 40.0, alt_ft = 21000.0 },
-  { x_nm = 0.0, y_nm = 50.0, alt_ft = 25000.0 },
-]
+    def aircraft(ident: str, x_nm: float, alt_ft: float, route: list[tuple[float, float]]) -> str:
+        legs = ", ".join(f"{{ x_nm = {x_nm}, y_nm = {y}, alt_ft = {a} }}" for y, a in route)
+        return (
+            f'[[aircraft]]\nid = "{ident}"\ntype = "A320"\nx_nm = {x_nm}\ny_nm = 0.0\n'
+            f"alt_ft = {alt_ft}\nheading_deg = 0.0\nspeed_kt = 400.0\nroute = [{legs}]\n"
+        )
 
-[[aircraft]]
-id = "C"
-type = "A320"
-x_nm = 20.0
-y_nm = 0.0
-alt_ft = 20000.0
-heading_deg = 0.0
-speed_kt = 400.0
-route = [
-  { x_nm = 20.0, y_nm = 10.0, alt_ft = 24000.0 },
-  { x_nm = 20.0, y_nm = 20.0, alt_ft = 22000.0 },
-]
-
-[[aircraft]]
-id = "L"
-type = "A320"
-x_nm = 40.0
-y_nm = 0.0
-alt_ft = 30000.0
-heading_deg = 0.0
-speed_kt = 400.0
-route = [{ x_nm = 40.0, y_nm = 50.0, alt_ft = 30000.0 }]
-"""
+    text = "\n".join(
+        [
+            'name = "intent-routes"\nduration_s = 60.0\ncycle_s = 1.0\nmodel = "pointmass"\n',
+            aircraft(
+                "D",
+                0.0,
+                27000.0,
+                [
+                    (10.0, 23000.0),
+                    (20.0, 22000.0),
+                    (30.0, 21000.0),
+                    (40.0, 21000.0),
+                    (50.0, 25000.0),
+                ],
+            ),
+            aircraft("C", 20.0, 20000.0, [(10.0, 24000.0), (20.0, 22000.0)]),
+            aircraft("L", 40.0, 30000.0, [(50.0, 30000.0)]),
+        ]
+    )
     path = tmp_path / "routes.toml"
     path.write_text(text)
     sc = load_scenario(path)
