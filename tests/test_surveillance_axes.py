@@ -54,6 +54,9 @@ def test_pictures_are_read_from_the_table_and_the_varied_keys() -> None:
     row = pd.Series({"surveillance": "{'nacp': 8, 'nacv': 2}", "surveillance.latency_s": 2.0})
     assert axes.picture(row) == ("NACp 8 / NACv 2", 2.0, 0.0)
     assert axes.picture(pd.Series({"surveillance": "{}"})) == (axes.PERFECT, 0.0, 0.0)
+    # runs.csv names a key varied over the tables by the key alone
+    late = pd.Series({"surveillance": "{}", "latency_s": 1.0, "drop_probability": 0.3})
+    assert axes.picture(late) == ("no errors", 1.0, 0.3)
     zero = "{'position_sigma_m': 0.0, 'velocity_sigma_mps': 0.0, 'latency_s': 1.0}"
     assert axes.picture(pd.Series({"surveillance": zero})) == ("no errors", 1.0, 0.0)
 

@@ -6,14 +6,15 @@ axis"): a table and ``surveillance_axes.png`` in the sweep's folder.
     python tools/surveillance_axes.py reports/surveillance-polygon      # the 45-cell grid too
 
 The sweep's runs.csv names each run's surveillance as a whole table (the ``surveillance``
-column) and, where the sweep varied them over it, ``surveillance.latency_s`` and
-``surveillance.drop_probability``. Each run's picture is read as (accuracy, latency, drops);
-the accuracy axis is "no errors", then NACp / NACv pairs; the perfect picture (``{}``: no
-errors, no latency, no drops) is drawn as a line of its own. Per picture, over every other
-cell of the sweep (strata, ranges, seeds): for an encounter sweep (with ``none`` runs) the
-LoS risk ratio with its 95 % bootstrap interval (``acas_fdm.io.risk_file.risk_table``, the
-strata pooled), the losses, induced losses and NMACs; for every sweep the runs with a loss, the
-closest pair and the cooperative pairs with incompatible manoeuvres per run.
+column) and, where the sweep varied them over it, ``latency_s`` and ``drop_probability``
+(``surveillance.latency_s`` ... in the sweep file). Each run's picture is read as
+(accuracy, latency, drops); the accuracy axis is "no errors", then NACp / NACv pairs; the
+perfect picture (``{}``: no errors, no latency, no drops) is drawn as a line of its own. Per
+picture, over every other cell of the sweep (strata, ranges, seeds): for an encounter sweep
+(with ``none`` runs) the LoS risk ratio with its 95 % bootstrap interval
+(``acas_fdm.io.risk_file.risk_table``, the strata pooled), the losses, induced losses and
+NMACs; for every sweep the runs with a loss, the closest pair and the cooperative pairs with
+incompatible manoeuvres per run.
 """
 
 from __future__ import annotations
@@ -41,9 +42,10 @@ def picture(row: pd.Series) -> tuple[str, float, float]:
     """(accuracy, latency s, drop probability) of one run's surveillance, or PERFECT."""
     table: dict[str, Any] = ast.literal_eval(str(row["surveillance"]))
     for key in ("latency_s", "drop_probability"):
-        col = f"surveillance.{key}"
-        if col in row.index and pd.notna(row[col]):
-            table[key] = float(row[col])
+        # The sweep's column of a key varied over the tables (runs.csv names it by the key).
+        for col in (f"surveillance.{key}", key):
+            if col in row.index and pd.notna(row[col]):
+                table[key] = float(row[col])
     latency = float(table.get("latency_s", 0.0))
     drops = float(table.get("drop_probability", 0.0))
     if "nacp" in table:
