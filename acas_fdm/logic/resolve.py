@@ -296,7 +296,8 @@ def _pair_forces(
         )
         unit, mode, level_speed = dirs.unit, dirs.mode, dirs.level_speed_mps
         if params.repulsive_blend_rad != 0.0 or params.adaptive_blend_rad != 0.0:
-            # Flee along the horizontal part of -grad U, in the horizontal modes only.
+            # Flee horizontally (along -grad U, or away along the line of sight: ``flee_by``),
+            # in the horizontal modes only.
             flee = -pp.r if params.flee_by is FleeBy.LOS else -pot.normal
             flee[..., 2] = 0.0
             fx, fy = flee[..., 0], flee[..., 1]
@@ -334,6 +335,10 @@ def _pair_forces(
     return pair_force, np.where(avoiding, mode, MODE_NONE)
 
 
+# Below this vertical speed an aircraft counts as level (no levelling off to predict).
+LEVEL_VS_MPS = 0.1
+
+
 @dataclass(frozen=True, slots=True)
 class Levels:
     """When each aircraft of every pair levels off at its broadcast target altitude, as
@@ -349,16 +354,13 @@ class Levels:
 
 def level_times(z_m: F64, vz_mps: F64, intent_alt_m: F64) -> F64:
     """Time until each aircraft reaches its target altitude ``intent_alt_m`` at its
-    present vertical speed: finite only when it is climbing or descending towards it (not
-    level, not moving away from it, not without intent: NaN), inf otherwise."""
+    present vertical speed: finite only when it climbs or descends towards it; inf when it
+    is level, moves away from it or broadcasts none (NaN)."""
     dz = intent_alt_m - z_m
     with np.errstate(invalid="ignore", divide="ignore"):
         toward = (dz * vz_mps > 0.0) & (np.abs(vz_mps) > LEVEL_VS_MPS)
         return np.where(toward, dz / np.where(toward, vz_mps, 1.0), np.inf)
 
-
-# Below this vertical speed an aircraft counts as level (no levelling off to predict).
-LEVEL_VS_MPS = 0.1
 
 
 def intent_levels(traffic: Traffic, pp: PairParameters) -> Levels | None:
