@@ -362,7 +362,6 @@ def level_times(z_m: F64, vz_mps: F64, intent_alt_m: F64) -> F64:
         return np.where(toward, dz / np.where(toward, vz_mps, 1.0), np.inf)
 
 
-
 def intent_levels(traffic: Traffic, pp: PairParameters) -> Levels | None:
     """The :class:`Levels` of every pair from the broadcast target altitudes of
     ``traffic`` (None without intent). With the truth, the intruder's values are its own
