@@ -170,12 +170,18 @@ class SeparationMonitor:
         """Number of events of each kind so far in a run (open ones included)."""
         return {k: int(st.count[run]) for k, st in self.kinds.items()}
 
-    def pairs_in_state(self, kind: str, run: int = 0) -> int:
-        """Distinct pairs of a run that were ever in this state."""
+    def pairs_in_state(
+        self, kind: str, run: int = 0, among: NDArray[np.bool_] | None = None
+    ) -> int:
+        """Distinct pairs of a run that were ever in this state; with ``among`` (a flag per
+        aircraft of the run), only the pairs with at least one flagged aircraft."""
         closed = {(e.i, e.j) for e in self.events[run] if e.kind == kind}
         st = self.kinds[kind]
         still = {(int(self.iu[k]), int(self.ju[k])) for k in np.flatnonzero(st.open[run])}
-        return len(closed | still)
+        pairs = closed | still
+        if among is None:
+            return len(pairs)
+        return sum(1 for i, j in pairs if among[i] or among[j])
 
     def select(self, keep: NDArray[np.intp]) -> None:
         """Keep only the runs ``keep`` (row indices, in their new order)."""

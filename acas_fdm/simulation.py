@@ -92,6 +92,10 @@ class RunResult:
     los: int  # pairs that lost separation
     los_events: int
     nmac: int  # pairs with an NMAC
+    # The same, counting only the pairs with at least one cooperative (equipped) aircraft:
+    # a loss between two passive aircraft is the same with or without avoidance.
+    los_equipped: int = 0
+    nmac_equipped: int = 0
     conflicts: int  # protection-volume entries (the paper's "conflicts")
     conflict_pairs: int
     min_sep_nm: float  # min horizontal separation while vertically within v0
@@ -724,6 +728,7 @@ def _result(
     ``t``; its events still open are closed (``closed=False``)."""
     monitor.close_all(t, pos)
     counts = monitor.counts(pos)
+    equipped = np.array([a.equipage is Equipage.COOPERATIVE for a in scenario.aircraft])
     result = RunResult(
         name=scenario.name,
         status=status,
@@ -735,6 +740,8 @@ def _result(
         los=monitor.pairs_in_state("los", pos),
         los_events=counts["los"],
         nmac=monitor.pairs_in_state("nmac", pos),
+        los_equipped=monitor.pairs_in_state("los", pos, equipped),
+        nmac_equipped=monitor.pairs_in_state("nmac", pos, equipped),
         conflicts=counts["protection"],
         conflict_pairs=monitor.pairs_in_state("protection", pos),
         min_sep_nm=float(np.min(monitor.min_h_m[pos], initial=np.inf)) / NM,
@@ -971,6 +978,8 @@ def _write_tables(
         ["los_pairs", str(result.los)],
         ["los_events", str(result.los_events)],
         ["nmac_pairs", str(result.nmac)],
+        ["los_pairs_equipped", str(result.los_equipped)],
+        ["nmac_pairs_equipped", str(result.nmac_equipped)],
         ["conflicts", str(result.conflicts)],
         ["conflict_pairs", str(result.conflict_pairs)],
         ["min_sep_nm", fmt(result.min_sep_nm, 4)],

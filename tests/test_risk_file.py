@@ -4,13 +4,18 @@ ratios and nuisance share computed independently, failed runs left out."""
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import pandas as pd
 import pytest
 
 from acas_fdm.io.risk_file import RISK_COLUMNS, risk_table
+from acas_fdm.io.scenario_file import parse_scenario
 from acas_fdm.io.sweep_file import parse_sweep
+from acas_fdm.logic.params import Resolver
+from acas_fdm.scenario import Model
+from acas_fdm.simulation import run
 from acas_fdm.sweep import is_encounter_sweep, run_sweep
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -138,3 +143,69 @@ def test_only_encounter_sweeps_with_none_get_a_risk_table(tmp_path: Path) -> Non
         Path.cwd(),
     )
     assert not is_encounter_sweep(fig11)
+
+
+def _three(equipage: tuple[str, str, str]) -> dict[str, object]:
+    """AC2 and AC3 meet head-on at FL330; AC1 flies 60 NM north of them, parallel."""
+    ac = [
+        ("AC1", equipage[0], -30.0, 60.0, 40.0),
+        ("AC2", equipage[1], -30.0, 0.0, 40.0),
+        ("AC3", equipage[2], 30.0, 0.0, -40.0),
+    ]
+    return {
+        "name": "two-passive",
+        "duration_s": 500.0,
+        "aircraft": [
+            {
+                "id": i,
+                "type": "A320",
+                "equipage": e,
+                "x_nm": x,
+                "y_nm": y,
+                "alt_ft": 33000.0,
+                "speed_kt": 450.0,
+                "route": [{"x_nm": to, "y_nm": y}],
+            }
+            for i, e, x, y, to in ac
+        ],
+    }
+
+
+def test_a_loss_between_two_passive_aircraft_is_not_the_logics() -> None:
+    # Two passive aircraft lose separation with each other whatever the cooperative one does:
+    # counted in every pair's count, not in the pairs with an equipped aircraft.
+    s = parse_scenario(_three(("cooperative", "passive", "passive")), Path("t.toml"), "t")
+    res = run(s, model=Model.POINTMASS)
+    assert (res.los, res.los_equipped, res.nmac_equipped) == (1, 0, 0)
+    assert res.nmac == 1
+    # The same geometry with AC2 cooperative: now the pair is the logic's, and it avoids.
+    s = parse_scenario(_three(("cooperative", "cooperative", "passive")), Path("t.toml"), "t")
+    res = run(s, model=Model.POINTMASS)
+    assert (res.los, res.los_equipped) == (0, 0)
+    none = run(replace(s, logic=replace(s.logic, resolver=Resolver.NONE)), model=Model.POINTMASS)
+    assert (none.los, none.los_equipped) == (1, 1)
+
+
+def test_risk_table_counts_only_pairs_with_an_equipped_aircraft() -> None:
+    rows = [
+        ("none", 0, 1, 0, 0.1, 0.0, 0.0, "ok"),
+        ("none", 1, 1, 1, 0.1, 0.0, 0.0, "ok"),
+        ("none", 2, 2, 0, 0.1, 0.0, 0.0, "ok"),
+        ("sff", 0, 1, 0, 0.1, 0.0, 0.0, "ok"),  # the passive pair's loss remains
+        ("sff", 1, 1, 1, 0.1, 0.0, 0.0, "ok"),  # the same
+        ("sff", 2, 0, 0, 5.0, 0.0, 0.0, "ok"),  # resolved
+    ]
+    runs = _runs(rows)
+    # Seeds 0 and 1: the loss (and NMAC) is between two passive aircraft; seed 2: the own
+    # aircraft's two losses, both resolved.
+    runs["los_equipped"] = [0, 0, 2, 0, 0, 0]
+    runs["nmac_equipped"] = 0
+    r = risk_table(runs, [], {"base": 4.0}, n_boot=200).iloc[0]
+    assert (r.los_none, r.los, r.los_risk_ratio) == (1, 0, 0.0)
+    assert math.isnan(r.nmac_risk_ratio)  # no equipped NMAC unequipped: undefined
+    assert (r.los_all_none, r.los_all) == (3, 2)
+    assert r.los_all_risk_ratio == pytest.approx(2.0 / 3.0)
+    assert (r.nmac_all_none, r.nmac_all, r.nmac_all_risk_ratio) == (1, 1, 1.0)
+    # Without the columns (an older runs.csv) every pair counts, as before.
+    old = risk_table(_runs(rows), [], {"base": 4.0}, n_boot=200).iloc[0]
+    assert (old.los_none, old.los, old.los_risk_ratio) == (3, 2, pytest.approx(2.0 / 3.0))

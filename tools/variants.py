@@ -217,8 +217,12 @@ def _encounter_row(
     ref_rows = r if reference is None else reference
     ref = ref_rows[ref_rows["resolver"] == "none"].set_index(keys)
     ref = ref.reindex(eq.index)
-    los_eq, los_ref = eq["los"] > 0, ref["los"] > 0
-    nmac_eq = eq["nmac"] > 0
+    # Pairs with a cooperative aircraft (a loss between two passive intruders is the same
+    # either way; runs.csv written before the column: every pair).
+    los_col = "los_equipped" if "los_equipped" in eq and "los_equipped" in ref else "los"
+    nmac_col = "nmac_equipped" if "nmac_equipped" in eq else "nmac"
+    los_eq, los_ref = eq[los_col] > 0, ref[los_col] > 0
+    nmac_eq = eq[nmac_col] > 0
     rr = los_eq.sum() / max(los_ref.sum(), 1)
     nuis = np.nan
     if risk is not None:
@@ -230,6 +234,8 @@ def _encounter_row(
         "los_none": int(los_ref.sum()),
         "los": int(los_eq.sum()),
         "los_rr": round(float(rr), 4),
+        "los_all": int((eq["los"] > 0).sum()),
+        "los_all_none": int((ref["los"] > 0).sum()),
         "induced_los": int((los_eq & ~los_ref).sum()),
         "nmac": int(nmac_eq.sum()),
         "nuisance_pct": round(float(nuis), 1),

@@ -6,7 +6,14 @@ unequipped reference of every other resolver's run of the same encounter. Only e
 whose two runs are both ``ok`` count (``failed`` says how many were left out). Columns:
 
 - ``encounters``: encounters counted; ``los_none``, ``los``, ``nmac_none``, ``nmac``:
-  encounters with at least one LoS / NMAC, unequipped and equipped (unweighted counts);
+  encounters with at least one LoS / NMAC, unequipped and equipped (unweighted counts), of
+  a pair with at least one cooperative aircraft (runs.csv's ``los_equipped``,
+  ``nmac_equipped``): a loss between two passive aircraft is the same whatever the others
+  do, so no avoidance logic can be credited or blamed for it (an encounter with two passive
+  intruders that meet each other). ``los_all_none``, ``los_all``, ``nmac_all_none``,
+  ``nmac_all`` and ``los_all_risk_ratio``, ``nmac_all_risk_ratio``: the same over every pair
+  (equal to the above when no two aircraft are passive). A runs.csv written before those
+  columns existed counts every pair in both;
 - ``los_risk_ratio``, ``nmac_risk_ratio``: P(event | equipped) / P(event | unequipped),
   weighted by the encounters' weights (:func:`acas_fdm.risk.risk_ratio`), each with a 95 %
   percentile-bootstrap interval over encounters (``*_ci95_low``, ``*_ci95_high``);
@@ -67,6 +74,12 @@ RISK_COLUMNS = (
     "max_deviation_pct_max",
     "max_alt_dev_ft_max",
     "max_xtrack_nm_max",
+    "los_all_none",
+    "los_all",
+    "los_all_risk_ratio",
+    "nmac_all_none",
+    "nmac_all",
+    "nmac_all_risk_ratio",
 )
 
 
@@ -116,8 +129,18 @@ def _metrics(both: pd.DataFrame, h0_nm: float, n_boot: int, seed: int) -> dict[s
     w = np.where(np.isfinite(w), w, 1.0)
     rec: dict[str, Any] = {"encounters": len(both)}
     for kind in ("los", "nmac"):
-        un = _num(both, f"{kind}_none") > 0
-        eq = _num(both, kind) > 0
+        un_all = _num(both, f"{kind}_none") > 0
+        eq_all = _num(both, kind) > 0
+        rec[f"{kind}_all_none"] = int(un_all.sum())
+        rec[f"{kind}_all"] = int(eq_all.sum())
+        all_rr = risk.risk_ratio(eq_all, un_all, w) if len(both) else math.nan
+        rec[f"{kind}_all_risk_ratio"] = all_rr
+        col = f"{kind}_equipped"
+        un, eq = (
+            (_num(both, f"{col}_none") > 0, _num(both, col) > 0)
+            if col in both and f"{col}_none" in both
+            else (un_all, eq_all)
+        )
         rec[f"{kind}_none"] = int(un.sum())
         rec[kind] = int(eq.sum())
         rec[f"{kind}_risk_ratio"] = risk.risk_ratio(eq, un, w) if len(both) else math.nan
@@ -174,7 +197,9 @@ def geometry_kind(scenario: Any) -> dict[str, Any]:
 def failure_table(
     runs: pd.DataFrame, tasks: Sequence[Any], out_dir: Any, columns: Sequence[str]
 ) -> pd.DataFrame:
-    """The equipped runs that lost separation (or had an NMAC): a row each with what the
+    """The equipped runs that lost separation (or had an NMAC) in a pair with a cooperative
+    aircraft (``los``, ``nmac``: such pairs; losses between two passive aircraft alone are
+    left out, as in :func:`risk_table`): a row each with what the
     encounter is (:func:`geometry_kind`), whether the unequipped run kept separation
     (``induced``), and the plain scenario file written to ``<out_dir>/failures/`` to replay
     it (``acas-fdm fly FILE``) or keep it as a regression test."""
@@ -189,8 +214,11 @@ def failure_table(
     ok = runs[runs["status"] == "ok"]
     none = ok[ok["resolver"] == NONE]
     keys = ["config", "model", *columns, "seed"]
-    none_los = {tuple(r[k] for k in keys): r["los"] for _, r in none.iterrows()}
-    bad = ok[(ok["resolver"] != NONE) & ((ok["los"] > 0) | (ok["nmac"] > 0))]
+    los_col, nmac_col = (
+        ("los_equipped", "nmac_equipped") if "los_equipped" in runs else ("los", "nmac")
+    )
+    none_los = {tuple(r[k] for k in keys): r[los_col] for _, r in none.iterrows()}
+    bad = ok[(ok["resolver"] != NONE) & ((ok[los_col] > 0) | (ok[nmac_col] > 0))]
     rows = []
     for _, r in bad.iterrows():
         task = by_key.get(r["run_key"])
@@ -207,8 +235,8 @@ def failure_table(
             {
                 "run_key": r["run_key"],
                 **{k: r[k] for k in ["config", "model", "resolver", *columns, "seed"]},
-                "los": int(r["los"]),
-                "nmac": int(r["nmac"]),
+                "los": int(r[los_col]),
+                "nmac": int(r[nmac_col]),
                 "induced": bool(los_none == 0),
                 "min_sep_nm": r["min_sep_nm"],
                 **geometry_kind(sc),
