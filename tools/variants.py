@@ -15,7 +15,8 @@ Sets (point mass):
   HMD x VMD strata, one intruder in five passive), sff and none;
 - ``lincoln``: 2000 Lincoln-model encounters (scenarios/safety-lincoln.toml), sff and none;
 - ``mixed``: the held-out set (scenarios/safety-mixed.toml, 2400 encounters, 1-2 intruders,
-  half passive), sff and none;
+  half passive), sff and none; ``mixdev``: the same generator on seeds 20000-21199 (the
+  held-out set's kind of encounter, other draws: for development);
 - ``poly16``, ``poly32``, ``poly100``: the convergence polygons at R = 40 NM, seeds 0-9;
 - ``fig11``: Figure 11's grid at R = 22-60 NM (n = 2, 4, 8, 16, seeds 0-9).
 """
@@ -92,6 +93,10 @@ VARIANTS: dict[str, dict[str, Any]] = {
     # share both taken about the line of sight, which two noisy pictures see alike.
     "symlos": {"sign_by": "los_side", "flee_by": "los"},
     "fleelos": {"flee_by": "los"},
+    # Against a passive intruder, the side by the miss of the own plan, not of the
+    # manoeuvre (issue 9, round 18: a slow overtaking passive intruder flipped the sense
+    # every few cycles).
+    "planmiss": {"passive_miss_by_plan": True},
     "band1400": {"vertical_band_ft": 1400.0},
     "band1900": {"vertical_band_ft": 1900.0},
     "band3000": {"vertical_band_ft": 3000.0},
@@ -104,6 +109,13 @@ SETS: dict[str, dict[str, Any]] = {
     },
     "lincoln": {"base": "safety-lincoln.toml", "resolvers": ["sff", "none"]},
     "mixed": {"base": "safety-mixed.toml", "resolvers": ["sff", "none"]},
+    # The held-out set's generator on other seeds: where its failure modes may be studied
+    # (and options chosen) without touching the held-out draws.
+    "mixdev": {
+        "base": "safety-mixed.toml",
+        "resolvers": ["sff", "none"],
+        "seeds": "{ start = 20000, stop = 21199, step = 1 }",
+    },
     # JSBSim: sff only; the unequipped reference is the shipped sweep's none runs (the
     # same draws; without avoidance the logic plays no part), in reports/<sweep>/runs.csv.
     "jsbsim": {
@@ -133,7 +145,7 @@ SETS: dict[str, dict[str, Any]] = {
 }
 
 
-ENCOUNTER_SETS = ("param", "lincoln", "mixed", "jsbsim", "lincoln-jsbsim")
+ENCOUNTER_SETS = ("param", "lincoln", "mixed", "mixdev", "jsbsim", "lincoln-jsbsim")
 
 
 def _toml_value(v: Any) -> str:
@@ -154,7 +166,7 @@ def _sweep_text(set_name: str, variants: list[str], seeds_cap: int | None = None
 
         shipped = tomllib.loads(base.read_text())["sweep"]
         base_path = (base.parent / shipped["base"]).resolve()
-        seeds = shipped["seeds"]
+        seeds = spec.get("seeds", shipped["seeds"])
         vary = shipped.get("vary", {})
         if isinstance(seeds, dict):
             seeds = "{ " + ", ".join(f"{k} = {v}" for k, v in seeds.items()) + " }"

@@ -179,6 +179,13 @@ class LogicParams:
     # ``sign_by``: the own aircraft takes full responsibility and never manoeuvres so as
     # to reduce the predicted miss distance.
     passive_by_miss: bool = True
+    # ... with the own aircraft's miss predicted on its plan (the velocity its attraction
+    # asks for now: the course to the next waypoint at the planned speed, the present
+    # vertical speed), not on its present velocity. The side then does not follow the
+    # manoeuvre it commands: with the present velocity, a slow overtaking intruder's
+    # predicted side flips as the own aircraft turns or brakes, and the sense with it,
+    # every few cycles (bank reversals, no resolution).
+    passive_miss_by_plan: bool = False
     # Sliding direction strategy.
     sign_by: SignBy = SignBy.LOS_RIGHT
     tie_break: TieBreak = TieBreak.LOS_RIGHT

@@ -10,7 +10,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from acas_fdm.logic import mvp, vo
-from acas_fdm.logic.attractive import attractive_force, desired_vertical_speed
+from acas_fdm.logic.attractive import (
+    attraction_direction,
+    attractive_force,
+    desired_vertical_speed,
+)
 from acas_fdm.logic.field import (
     PairParameters,
     Perceived,
@@ -54,6 +58,9 @@ class Traffic:
     # descent ends), NaN where none is broadcast; None: no intent at all. Used with
     # ``LogicParams.use_intent``.
     intent_alt_m: F64 | None = None
+    # (N, 3) the velocity each aircraft's plan asks for now (own information, not
+    # broadcast), for ``LogicParams.passive_miss_by_plan``; None: not used.
+    plan_vel_mps: F64 | None = None
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -222,6 +229,7 @@ def _avoiding_pairs_only(
         acc_mps2=per_row(traffic.acc_mps2),
         cooperative=per_row(traffic.cooperative),
         address=per_row(traffic.address),
+        plan_vel_mps=None if traffic.plan_vel_mps is None else per_row(traffic.plan_vel_mps),
     )
     if range_m is None:
         range_rows: F64 | None = None
@@ -293,6 +301,7 @@ def _pair_forces(
             lay,
             None if traffic.perceived is None else pp.vel_oth,
             None if traffic.perceived is None else traffic.perceived.acc_mps2,
+            traffic.plan_vel_mps if params.passive_miss_by_plan else None,
         )
         unit, mode, level_speed = dirs.unit, dirs.mode, dirs.level_speed_mps
         if params.repulsive_blend_rad != 0.0 or params.adaptive_blend_rad != 0.0:
@@ -547,6 +556,19 @@ def commands(
         if layout is not None and not layout.dense:
             raise ValueError("the mvp and vo baselines take the dense pair layout only")
         return baseline(traffic, plan, att, params, u_max_mps2, range_m)
+    if params.passive_miss_by_plan and params.resolver is Resolver.SFF:
+        course = attraction_direction(
+            traffic.pos_m,
+            traffic.vel_mps,
+            plan.target_m,
+            plan.has_target,
+            params,
+            plan.leg_start_m,
+        )
+        planned = np.concatenate(
+            [course * plan.speed_mps[..., None], traffic.vel_mps[..., 2:3]], axis=-1
+        )
+        traffic = replace(traffic, plan_vel_mps=planned)
     avo = avoidance(traffic, params, u_max_mps2, range_m, layout)
     if (
         params.att_accel_avoiding_mps2 < params.att_accel_max_mps2

@@ -102,12 +102,15 @@ def sliding_directions(
     layout: Layout | None = None,
     vel_oth: F64 | None = None,
     acc_oth: F64 | None = None,
+    plan_vel_mps: F64 | None = None,
 ) -> Directions:
     """Unit sliding direction of every pair; ``normal`` (N, K, 3) is the unit gradient of
     the dominating potential, ``r`` (N, K, 3) the relative positions, ``cooperative`` the
     equipage per aircraft, ``layout`` the pair slots (default dense); ``vel_oth``,
     ``acc_oth`` (..., N, K, 3): each receiver's picture of its intruders' velocity and
-    acceleration, if not the truth (surveillance)."""
+    acceleration, if not the truth (surveillance); ``plan_vel_mps`` (..., N, 3): the own
+    velocities of the predicted miss against passive intruders, if not the present ones
+    (``LogicParams.passive_miss_by_plan``)."""
     lay = dense(vel_mps.shape[-2]) if layout is None else layout
     pair_shape = normal.shape[:-1]  # (..., N, K)
     ez = np.array([0.0, 0.0, 1.0])
@@ -168,7 +171,11 @@ def sliding_directions(
         side = _sign(l_hat[..., 0] * r[..., 1] - l_hat[..., 1] * r[..., 0])
         h_sign = np.where(coop, np.where(side == 0.0, 1.0, side), h_sign)
     if params.sign_by is SignBy.MISS or params.passive_by_miss:
-        w = (lay.oth3(vel_mps) if vel_oth is None else vel_oth) - vel_mps[..., :, None, :]
+        v_oth = lay.oth3(vel_mps) if vel_oth is None else vel_oth
+        w = v_oth - vel_mps[..., :, None, :]
+        if plan_vel_mps is not None:
+            # Against a passive intruder: the miss of the own plan, not of the manoeuvre.
+            w = np.where(coop[..., None], w, v_oth - plan_vel_mps[..., :, None, :])
         m_sign, m_tie = _miss_signs(l_hat, r, w, tie_sign, params)
         by_miss = True if params.sign_by is SignBy.MISS else ~coop
         h_sign = np.where(by_miss, m_sign, h_sign)
