@@ -97,6 +97,14 @@ VARIANTS: dict[str, dict[str, Any]] = {
     # manoeuvre (issue 9, round 18: a slow overtaking passive intruder flipped the sense
     # every few cycles).
     "planmiss": {"passive_miss_by_plan": True},
+    # The split's sense against a passive intruder from where it will be at the closest
+    # approach (round 18: passive climbers chased up to the band's edge), without and
+    # with the broadcast target altitudes.
+    "splitcpa": {"split_passive_by_cpa": True},
+    "splitcpai": {"split_passive_by_cpa": True, "use_intent": True},
+    # More of the flee share where the sliding direction runs along the pair's mean track
+    # (an intruder abeam on a parallel track: the sliding force only brakes or speeds up).
+    "adapt05": {"adaptive_blend_rad": 0.5},
     "band1400": {"vertical_band_ft": 1400.0},
     "band1900": {"vertical_band_ft": 1900.0},
     "band3000": {"vertical_band_ft": 3000.0},

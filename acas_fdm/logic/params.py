@@ -226,6 +226,15 @@ class LogicParams:
     # Split from passive intruders too (the own aircraft alone moves away vertically;
     # no sense to share): full responsibility, where a level-off cannot help.
     vertical_split_passive: bool = True
+    # ... and its sense against a passive intruder away from where the intruder will be
+    # when the pair leaves close quarters (``vertical_split_near_m`` on the straight-line
+    # horizontal prediction, at most ``split_cpa_horizon_s`` ahead; its present vertical
+    # speed until then, levelling off at its broadcast target altitude with
+    # ``use_intent``), not from where it is now: a passive climber from below that will
+    # go on above is passed below, not chased up to the vertical band's edge. The own
+    # aircraft is held where it is in that prediction (its split is what is chosen).
+    split_passive_by_cpa: bool = False
+    split_cpa_horizon_s: float = 600.0
     # With the split on, the "climbing or descending" threshold for cooperative pairs
     # (at least ``vs_threshold_mps``): an aircraft splitting is not a climber to be
     # levelled off (measured: with 500 ft/min, level-off forces, which have no horizontal

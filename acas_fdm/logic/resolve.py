@@ -728,6 +728,8 @@ def vertical_split(
     # The weighted mean sense: +-1 against threats all on one side, about 0 between
     # threats above and below (hold there rather than chatter between them).
     senses = split_senses(pp.r, traffic.address, lay)
+    if params.split_passive_by_cpa:
+        senses = np.where(coop_oth, senses, _passive_cpa_senses(traffic, avo, params, senses))
     if params.vertical_split_fade_m < params.vertical_split_band_m:
         fade = (params.vertical_split_band_m - np.abs(pp.r[..., 2])) / (
             params.vertical_split_band_m - params.vertical_split_fade_m
@@ -735,6 +737,30 @@ def vertical_split(
         senses = senses * np.minimum(fade, 1.0)
     sense = (weight * senses).sum(axis=-1) / np.where(total > 0.0, total, 1.0)
     return sense, total > 0.0
+
+
+def _passive_cpa_senses(traffic: Traffic, avo: Avoidance, params: LogicParams, now: F64) -> F64:
+    """(N, K) split sense of the own aircraft away from where each intruder will be when
+    the pair leaves close quarters (``LogicParams.split_passive_by_cpa``): the time the
+    straight-line horizontal prediction leaves ``vertical_split_near_m``, at most
+    ``split_cpa_horizon_s``, the intruder levelling off at its target altitude before
+    that with intent; the own aircraft held where it is. ``now`` (the senses from the
+    present altitudes) where the prediction puts the two within a metre."""
+    pp = avo.pairs
+    rx, ry, rz = pp.r[..., 0], pp.r[..., 1], pp.r[..., 2]
+    wx, wy = pp.w[..., 0], pp.w[..., 1]
+    ww = wx * wx + wy * wy
+    rw = rx * wx + ry * wy
+    c = rx * rx + ry * ry - params.vertical_split_near_m**2
+    disc = np.maximum(rw * rw - ww * c, 0.0)
+    t_exit = (np.sqrt(disc) - rw) / np.where(ww > 1e-12, ww, 1.0)
+    t = np.where(ww > 1e-12, t_exit, params.split_cpa_horizon_s)
+    t = np.clip(t, 0.0, params.split_cpa_horizon_s)
+    levels = intent_levels(traffic, pp) if params.use_intent else None
+    if levels is not None:
+        t = np.minimum(t, levels.t_oth_s)
+    dz = rz + pp.vel_oth[..., 2] * t  # z_j - z_i then
+    return np.where(np.abs(dz) <= 1.0, now, -np.sign(dz))
 
 
 def _level_pairs(pp: PairParameters, vel_mps: F64) -> PairParameters:
