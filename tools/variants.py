@@ -105,6 +105,9 @@ VARIANTS: dict[str, dict[str, Any]] = {
     # More of the flee share where the sliding direction runs along the pair's mean track
     # (an intruder abeam on a parallel track: the sliding force only brakes or speeds up).
     "adapt05": {"adaptive_blend_rad": 0.5},
+    "padapt03": {"passive_adaptive_blend_rad": 0.3},
+    "padapt05": {"passive_adaptive_blend_rad": 0.5},
+    "padapt08": {"passive_adaptive_blend_rad": 0.8},
     "band1400": {"vertical_band_ft": 1400.0},
     "band1900": {"vertical_band_ft": 1900.0},
     "band3000": {"vertical_band_ft": 3000.0},

@@ -153,6 +153,11 @@ class LogicParams:
     # converging aircraft: sliding would be a speed change an airliner cannot make);
     # scaled by |l . mean velocity direction|, a symmetric function of the pair.
     adaptive_blend_rad: float = 0.0
+    # The same extra tilt against passive intruders only (added to ``adaptive_blend_rad``
+    # there): an intruder abeam on a nearly parallel track, which the sliding force only
+    # brakes or speeds up against, is fled from instead. No pair of cooperative aircraft
+    # is touched (their forces stay what they are, exactly antisymmetric).
+    passive_adaptive_blend_rad: float = 0.0
     raw_cap_factor: float = 100.0  # Saturation.URGENCY only
     # Release of pairs that will not conflict: a pair's force is scaled by a fade from 1,
     # where its predicted miss distance (scaled distance at the closest point of approach

@@ -304,7 +304,8 @@ def _pair_forces(
             traffic.plan_vel_mps if params.passive_miss_by_plan else None,
         )
         unit, mode, level_speed = dirs.unit, dirs.mode, dirs.level_speed_mps
-        if params.repulsive_blend_rad != 0.0 or params.adaptive_blend_rad != 0.0:
+        adaptive = params.adaptive_blend_rad != 0.0 or params.passive_adaptive_blend_rad != 0.0
+        if params.repulsive_blend_rad != 0.0 or adaptive:
             # Flee horizontally (along -grad U, or away along the line of sight: ``flee_by``),
             # in the horizontal modes only.
             flee = -pp.r if params.flee_by is FleeBy.LOS else -pot.normal
@@ -313,15 +314,18 @@ def _pair_forces(
             norm = np.sqrt(fx * fx + fy * fy + 0.0)[..., None]  # |flee| (z component 0)
             flee = np.where(norm > 1e-9, flee / np.where(norm > 1e-9, norm, 1.0), 0.0)
             angle = np.full(pair_shape, params.repulsive_blend_rad)
-            if params.adaptive_blend_rad != 0.0:
+            if adaptive:
                 mean = vel[..., :, None, :2] + pp.vel_oth[..., :2]
                 mnorm = np.linalg.norm(mean, axis=-1)
                 lh = unit[..., :2]
                 align = np.abs(np.einsum("...ijk,...ijk->...ij", lh, mean)) / np.where(
                     mnorm > 1e-6, mnorm, 1.0
                 )
-                angle = angle + params.adaptive_blend_rad * np.where(mnorm > 1e-6, align, 0.0)
-            if params.adaptive_blend_rad == 0.0:
+                gain = params.adaptive_blend_rad + np.where(
+                    lay.oth(traffic.cooperative), 0.0, params.passive_adaptive_blend_rad
+                )
+                angle = angle + gain * np.where(mnorm > 1e-6, align, 0.0)
+            else:
                 angle = angle[..., :1, :1]  # one angle for all pairs: its cosine broadcasts
             c, s = np.cos(angle)[..., None], np.sin(angle)[..., None]
             horizontal = (mode != MODE_LEVEL_OFF)[..., None]

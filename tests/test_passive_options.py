@@ -1,0 +1,143 @@
+"""The options of issue 9's round 18 against passive intruders: the side by the own plan's
+predicted miss (``passive_miss_by_plan``) and the vertical split's sense from where the
+passive intruder will be (``split_passive_by_cpa``). Neither may touch a cooperative pair."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+
+from acas_fdm.logic.params import LogicParams
+from acas_fdm.logic.resolve import Plan, Traffic, avoidance, commands, vertical_split
+from acas_fdm.logic.sliding import MODE_HORIZONTAL
+from acas_fdm.units import FPM, FT, KT, NM
+
+PARAMS = LogicParams()
+PLAN_MISS = replace(PARAMS, passive_miss_by_plan=True)
+SPLIT_CPA = replace(PARAMS, split_passive_by_cpa=True)
+
+
+def _f(draw: st.DrawFn, lo: float, hi: float) -> float:
+    return draw(st.floats(lo, hi, allow_nan=False))
+
+
+def _vel(draw: st.DrawFn) -> list[float]:
+    hdg, spd = _f(draw, 0.0, 2 * np.pi), _f(draw, 250.0, 500.0) * KT
+    return [spd * np.sin(hdg), spd * np.cos(hdg), 0.0]
+
+
+@st.composite
+def three(draw: st.DrawFn) -> tuple[Traffic, np.ndarray]:
+    """Own (cooperative), a cooperative and a passive intruder within 20 NM, and a plan
+    velocity for each aircraft."""
+    pos = [[0.0, 0.0, 10000.0]]
+    for _ in range(2):
+        e, n, up = _f(draw, -20, 20) * NM, _f(draw, -20, 20) * NM, _f(draw, -300, 300)
+        assume(np.hypot(e, n) > 0.5 * NM)
+        pos.append([e, n, 10000.0 + up])
+    vel = np.array([_vel(draw) for _ in range(3)])
+    plan = np.array([_vel(draw) for _ in range(3)])
+    t = Traffic(
+        pos_m=np.array(pos),
+        vel_mps=vel,
+        acc_mps2=np.zeros((3, 3)),
+        cooperative=np.array([True, True, False]),
+        address=np.array([1, 2, 3]),
+    )
+    return t, plan
+
+
+@settings(max_examples=300, deadline=None)
+@given(three())
+def test_plan_miss_is_the_present_one_when_flying_the_plan(
+    case: tuple[Traffic, np.ndarray],
+) -> None:
+    t, _ = case
+    on = avoidance(replace(t, plan_vel_mps=t.vel_mps), PLAN_MISS, np.full(3, 3.0))
+    off = avoidance(t, PARAMS, np.full(3, 3.0))
+    np.testing.assert_array_equal(on.pair_force, off.pair_force)
+
+
+@settings(max_examples=300, deadline=None)
+@given(three())
+def test_plan_miss_leaves_cooperative_pairs_alone(case: tuple[Traffic, np.ndarray]) -> None:
+    """Whatever the plans, the cooperative pair's forces are those without the option,
+    hence still exact negations of each other."""
+    t, plan = case
+    on = avoidance(replace(t, plan_vel_mps=plan), PLAN_MISS, np.full(3, 3.0))
+    off = avoidance(t, PARAMS, np.full(3, 3.0))
+    np.testing.assert_array_equal(on.pair_force[:2, :2], off.pair_force[:2, :2])
+    np.testing.assert_array_equal(on.pair_force[0, 1], -on.pair_force[1, 0])
+
+
+@settings(max_examples=300, deadline=None)
+@given(three())
+def test_plan_miss_never_moves_towards_the_plans_closest_approach(
+    case: tuple[Traffic, np.ndarray],
+) -> None:
+    """Against the passive intruder the horizontal force has no component towards where
+    the intruder will be, relative to the own aircraft flying its plan, at their closest
+    approach: the side does not depend on the manoeuvre being flown."""
+    t, plan = case
+    params = replace(PLAN_MISS, repulsive_blend_rad=0.0)  # the sliding force alone
+    avo = avoidance(replace(t, plan_vel_mps=plan), params, np.full(3, 3.0))
+    f = avo.pair_force[0, 2]
+    assume(avo.mode[0, 2] == MODE_HORIZONTAL and np.linalg.norm(f) > 0.0)
+    r = t.pos_m[2, :2] - t.pos_m[0, :2]
+    w = t.vel_mps[2, :2] - plan[0, :2]
+    tc = max(-float(r @ w) / float(w @ w), 0.0) if float(w @ w) > 1e-9 else 0.0
+    m = r + w * tc
+    assert float(f[:2] @ -m) >= -1e-9 * np.linalg.norm(f) * np.linalg.norm(m)
+
+
+def _climber(coop: bool, intent_alt_ft: float | None = None) -> tuple[Traffic, Plan]:
+    """Own level at FL300 flying north; the intruder 2 NM east, 900 ft below, on a
+    parallel track a little faster, climbing at 1500 ft/min (it will be 1200 ft above in
+    under two minutes)."""
+    v = 450.0 * KT
+    z = 30000.0 * FT
+    t = Traffic(
+        pos_m=np.array([[0.0, 0.0, z], [2.0 * NM, -1.0 * NM, z - 900.0 * FT]]),
+        vel_mps=np.array([[0.0, v, 0.0], [0.0, v + 20.0 * KT, 1500.0 * FPM]]),
+        acc_mps2=np.zeros((2, 3)),
+        cooperative=np.array([True, coop]),
+        address=np.array([1, 2]),
+        intent_alt_m=None if intent_alt_ft is None else np.array([np.nan, intent_alt_ft * FT]),
+    )
+    plan = Plan(
+        target_m=np.array([[0.0, 200 * NM, z], [2.0 * NM, 200 * NM, z + 3000 * FT]]),
+        has_target=np.array([True, True]),
+        speed_mps=np.array([v, v + 20.0 * KT]),
+        planned_vs_mps=np.array([10.0, 1500.0 * FPM]),
+    )
+    return t, plan
+
+
+def test_split_passes_a_passive_climber_on_the_side_it_leaves() -> None:
+    t, _ = _climber(coop=False)
+    u = np.full(2, 3.0)
+    now, _ = vertical_split(t, avoidance(t, PARAMS, u), PARAMS, u)
+    ahead, splitting = vertical_split(t, avoidance(t, SPLIT_CPA, u), SPLIT_CPA, u)
+    assert splitting[0]
+    assert now[0] > 0.0  # above it now: up, into where it climbs
+    assert ahead[0] < 0.0  # it will be above: down
+
+
+def test_split_with_intent_keeps_above_a_climber_levelling_below() -> None:
+    """The same climber broadcasting a target 500 ft below the own level: stay above."""
+    params = replace(SPLIT_CPA, use_intent=True)
+    t, _ = _climber(coop=False, intent_alt_ft=29500.0)
+    u = np.full(2, 3.0)
+    sense, splitting = vertical_split(t, avoidance(t, params, u), params, u)
+    assert splitting[0] and sense[0] > 0.0
+
+
+def test_split_by_cpa_leaves_cooperative_pairs_alone() -> None:
+    t, plan = _climber(coop=True)
+    u = np.full(2, 3.0)
+    on, _ = commands(t, plan, SPLIT_CPA, u)
+    off, _ = commands(t, plan, PARAMS, u)
+    np.testing.assert_array_equal(on, off)
