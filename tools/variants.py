@@ -108,6 +108,8 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "padapt03": {"passive_adaptive_blend_rad": 0.3},
     "padapt05": {"passive_adaptive_blend_rad": 0.5},
     "padapt08": {"passive_adaptive_blend_rad": 0.8},
+    # A 50 ft margin under the 1000 ft bar for the 6-DOF's overshoot of the band's edge.
+    "band950": {"vertical_band_ft": 950.0},
     "band1400": {"vertical_band_ft": 1400.0},
     "band1900": {"vertical_band_ft": 1900.0},
     "band3000": {"vertical_band_ft": 3000.0},
@@ -133,7 +135,9 @@ SETS: dict[str, dict[str, Any]] = {
         "base": "safety-jsbsim.toml",
         "resolvers": ["sff"],
         "model": "jsbsim",
-        "reference": "reports/safety-jsbsim/runs.csv",
+        # (or the ADS-B sweep's none runs: without avoidance the picture plays no part,
+        # and its 200 draws are the same)
+        "reference": ["reports/safety-jsbsim/runs.csv", "reports/surveillance-jsbsim/runs.csv"],
     },
     "lincoln-jsbsim": {
         "base": "safety-lincoln-jsbsim.toml",
@@ -304,8 +308,10 @@ def summarise(set_name: str, variants: list[str], tag: str) -> pd.DataFrame:
     for v in variants:
         if set_name in ENCOUNTER_SETS:
             risk = pd.read_csv(out / "risk.csv") if (out / "risk.csv").exists() else None
-            ref_path = SETS[set_name].get("reference")
-            reference = pd.read_csv(ROOT / ref_path) if ref_path else None
+            refs = SETS[set_name].get("reference")
+            refs = [refs] if isinstance(refs, str) else (refs or [])
+            found = [ROOT / r for r in refs if (ROOT / r).exists()]
+            reference = pd.read_csv(found[0]) if found else None
             row = {"set": set_name, "variant": v, **_encounter_row(runs, risk, v, reference)}
             rows.append(row)
         else:
