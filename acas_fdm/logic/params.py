@@ -249,7 +249,10 @@ class LogicParams:
     # aircraft within this distance of its planned altitude profile (the flight plan's
     # altitude at this time, as the FMS knows it), approached at the altitude gain: a
     # level change to a target (plan +- band), captured and held, then returned. 0: off.
-    vertical_band_m: float = 1000.0 * 0.3048
+    # 950 ft: 50 ft inside issue 9's 1000 ft bar, the margin a 6-DOF airliner needs (its
+    # vertical-speed loop overshoots the edge it captures by up to 39 ft on the parametric
+    # JSBSim set, none with 950; the point-mass sets lose nothing: docs/experiments.md, r21-r24).
+    vertical_band_m: float = 950.0 * 0.3048
     # ... for an aircraft with at most this many threats (each counts its own: visible,
     # closing, potential > 0); 0: whatever their number. A crowd needs room vertically.
     vertical_band_max_threats: int = 1
