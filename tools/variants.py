@@ -110,6 +110,9 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "padapt08": {"passive_adaptive_blend_rad": 0.8},
     # A 50 ft margin under the 1000 ft bar for the 6-DOF's overshoot of the band's edge.
     "band950": {"vertical_band_ft": 950.0},
+    # The split never closes in on near traffic within a room (round 25).
+    "room1200": {"split_room_ft": 1200.0},
+    "room1500": {"split_room_ft": 1500.0},
     "band1400": {"vertical_band_ft": 1400.0},
     "band1900": {"vertical_band_ft": 1900.0},
     "band3000": {"vertical_band_ft": 3000.0},
@@ -151,6 +154,16 @@ SETS: dict[str, dict[str, Any]] = {
     "fig11": {
         "base": "convergence-8.toml",
         "seeds": 10,
+        "resolvers": ["sff"],
+        "vary": {
+            '"generator.n"': "[2, 4, 8, 16]",
+            '"logic.range_nm"': "[" + ", ".join(str(r) for r in range(22, 61, 2)) + "]",
+        },
+    },
+    # Figure 11's grid on other seeds (10-29): how robust "0 LoS at every R >= 22 NM" is.
+    "fig11b": {
+        "base": "convergence-8.toml",
+        "seeds": "{ start = 10, stop = 29, step = 1 }",
         "resolvers": ["sff"],
         "vary": {
             '"generator.n"': "[2, 4, 8, 16]",
@@ -315,7 +328,7 @@ def summarise(set_name: str, variants: list[str], tag: str) -> pd.DataFrame:
             row = {"set": set_name, "variant": v, **_encounter_row(runs, risk, v, reference)}
             rows.append(row)
         else:
-            group = "n" if set_name == "fig11" else None
+            group = "n" if set_name in ("fig11", "fig11b") else None
             for row in _polygon_row(runs, v, group):
                 rows.append({"set": set_name, "variant": v, **row})
     df = pd.DataFrame(rows)

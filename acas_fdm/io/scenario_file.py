@@ -129,6 +129,7 @@ LOGIC_NUMBERS: dict[str, tuple[str, float, _Range, str]] = {
     "att_accel_max_mps2": ("att_accel_max_mps2", 1.0, POSITIVE, "m/s^2"),
     "grad_guard": ("grad_guard", 1.0, NON_NEGATIVE, ""),
     "vertical_band_ft": ("vertical_band_m", FT, NON_NEGATIVE, "ft"),
+    "split_room_ft": ("split_room_m", FT, NON_NEGATIVE, "ft"),
 }
 _LOGIC_TOP_LEVEL = {"resolver"}  # LogicParams fields set from top-level keys
 

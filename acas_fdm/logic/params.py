@@ -239,6 +239,12 @@ class LogicParams:
     # go on above is passed below, not chased up to the vertical band's edge. The own
     # aircraft is held where it is in that prediction (its split is what is chosen).
     split_passive_by_cpa: bool = False
+    # The split never closes in on other traffic near it horizontally (within
+    # ``vertical_split_near_m``) faster than the altitude gain times the vertical gap beyond
+    # this room, nor at all within it: a crowd's mean sense (the threats below outweighing
+    # a faded one above) must not drive an aircraft into a neighbour 1900 ft above that
+    # is itself pushed down (Figure 11, n = 16, R = 22 NM, seed 14). 0: off.
+    split_room_m: float = 0.0
     split_cpa_horizon_s: float = 600.0
     # With the split on, the "climbing or descending" threshold for cooperative pairs
     # (at least ``vs_threshold_mps``): an aircraft splitting is not a climber to be

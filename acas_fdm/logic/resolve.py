@@ -604,7 +604,11 @@ def commands(
         sense, splitting = vertical_split(traffic, avo, params, u_max_mps2, range_m)
         if splitting.any():
             vz = traffic.vel_mps[..., 2]
-            demand = (sense * params.vertical_split_rate_mps - vz) / params.att_vs_time_constant_s
+            target = sense * params.vertical_split_rate_mps
+            if params.split_room_m > 0.0:
+                lo, hi = _split_room(avo, params)
+                target = np.minimum(np.maximum(target, lo), hi)
+            demand = (target - vz) / params.att_vs_time_constant_s
             att = att.copy()
             att[..., 2] = np.where(splitting, demand, att[..., 2])
     return vertical_band(att + avo.force, traffic, plan, params, avo), avo
@@ -741,6 +745,22 @@ def vertical_split(
         senses = senses * np.minimum(fade, 1.0)
     sense = (weight * senses).sum(axis=-1) / np.where(total > 0.0, total, 1.0)
     return sense, total > 0.0
+
+
+def _split_room(avo: Avoidance, params: LogicParams) -> tuple[F64, F64]:
+    """(N,) bounds of the split's vertical speed (``LogicParams.split_room_m``): towards
+    any visible aircraft within ``vertical_split_near_m`` horizontally, at most the altitude
+    gain times its vertical gap beyond the room, and not at all within the room (no closing
+    in on it; never forced away either: ``lo <= 0 <= hi``)."""
+    pp = avo.pairs
+    rx, ry, rz = pp.r[..., 0], pp.r[..., 1], pp.r[..., 2]
+    near = avo.visible & (rx * rx + ry * ry < params.vertical_split_near_m**2)
+    gain = params.att_alt_gain_per_s
+    room = gain * np.maximum(np.abs(rz) - params.split_room_m, 0.0)
+    big = np.inf
+    hi = np.where(near & (rz > 0.0), room, big).min(axis=-1)
+    lo = -np.where(near & (rz < 0.0), room, big).min(axis=-1)
+    return lo, hi
 
 
 def _passive_cpa_senses(traffic: Traffic, avo: Avoidance, params: LogicParams, now: F64) -> F64:
