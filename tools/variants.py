@@ -113,6 +113,8 @@ VARIANTS: dict[str, dict[str, Any]] = {
     # The split never closes in on near traffic within a room (round 25).
     "room1200": {"split_room_ft": 1200.0},
     "room1500": {"split_room_ft": 1500.0},
+    "room1200n2": {"split_room_ft": 1200.0, "split_room_max_near": 2},
+    "room1200n4": {"split_room_ft": 1200.0, "split_room_max_near": 4},
     "band1400": {"vertical_band_ft": 1400.0},
     "band1900": {"vertical_band_ft": 1900.0},
     "band3000": {"vertical_band_ft": 3000.0},

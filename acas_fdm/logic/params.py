@@ -245,6 +245,9 @@ class LogicParams:
     # a faded one above) must not drive an aircraft into a neighbour 1900 ft above that
     # is itself pushed down (Figure 11, n = 16, R = 22 NM, seed 14). 0: off.
     split_room_m: float = 0.0
+    # ... only for an aircraft with at most this many aircraft near it (0: whatever their
+    # number).
+    split_room_max_near: int = 0
     split_cpa_horizon_s: float = 600.0
     # With the split on, the "climbing or descending" threshold for cooperative pairs
     # (at least ``vs_threshold_mps``): an aircraft splitting is not a climber to be

@@ -760,6 +760,10 @@ def _split_room(avo: Avoidance, params: LogicParams) -> tuple[F64, F64]:
     big = np.inf
     hi = np.where(near & (rz > 0.0), room, big).min(axis=-1)
     lo = -np.where(near & (rz < 0.0), room, big).min(axis=-1)
+    if params.split_room_max_near > 0:
+        # In a denser crowd the split needs all the vertical room there is: no bounds.
+        crowd = near.sum(axis=-1) > params.split_room_max_near
+        hi, lo = np.where(crowd, big, hi), np.where(crowd, -big, lo)
     return lo, hi
 
 
