@@ -7,6 +7,7 @@ from __future__ import annotations
 from dataclasses import replace
 
 import numpy as np
+import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
@@ -141,3 +142,39 @@ def test_split_by_cpa_leaves_cooperative_pairs_alone() -> None:
     on, _ = commands(t, plan, SPLIT_CPA, u)
     off, _ = commands(t, plan, PARAMS, u)
     np.testing.assert_array_equal(on, off)
+
+
+def test_split_room_bounds_the_climb_towards_a_neighbour_above() -> None:
+    """A co-altitude head-on threat 100 ft below splits the own aircraft up; a neighbour
+    1300 ft above, 7 NM abeam on a parallel track (too far to weigh in the split's sense), is
+    within its reach. With a room
+    of 1200 ft the climb demanded is at most the altitude gain times the 100 ft beyond the
+    room; without it, faster."""
+    v = 450.0 * KT
+    z = 30000.0 * FT
+    t = Traffic(
+        pos_m=np.array(
+            [[0.0, 0.0, z], [0.0, 6.0 * NM, z - 100.0 * FT], [7.0 * NM, 0.0, z + 1300.0 * FT]]
+        ),
+        vel_mps=np.array([[0.0, v, 0.0], [0.0, -v, 0.0], [0.0, v, 0.0]]),
+        acc_mps2=np.zeros((3, 3)),
+        cooperative=np.array([True, True, True]),
+        address=np.array([1, 2, 3]),
+    )
+    plan = Plan(
+        target_m=np.array([[0.0, 200 * NM, z], [0.0, -200 * NM, z], [7 * NM, 200 * NM, z]]),
+        has_target=np.array([True, True, True]),
+        speed_mps=np.full(3, v),
+        planned_vs_mps=np.full(3, 10.0),
+    )
+    u = np.full(3, 3.0)
+    base = replace(PARAMS, vertical_band_m=0.0)
+    free, _ = commands(t, plan, base, u)
+    room = replace(base, split_room_m=1200.0 * FT)
+    held, _ = commands(t, plan, room, u)
+    tv = base.att_vs_time_constant_s
+    bound = base.att_alt_gain_per_s * 100.0 * FT / tv
+    assert free[0, 2] > 3.0 * bound  # the split climbs
+    assert 0.0 < held[0, 2] <= bound + 1e-12
+    # The aircraft below it (AC2, splitting down from AC1) has nobody below: unbounded.
+    assert held[1, 2] == pytest.approx(free[1, 2])
