@@ -35,13 +35,15 @@ def attractive_force(
     planned_vs_mps: F64,
     params: LogicParams,
     leg_start_m: F64 | None = None,
+    direction: F64 | None = None,
 ) -> F64:
     """(N, 3) attractive acceleration. ``target_m`` (N, 3) is the next waypoint (its
     altitude is the target altitude even when ``has_target`` is False). ``speed_mps`` is
     the ground speed wanted along the course (in wind, :func:`acas_fdm.simulation.plan_over_ground`
     makes it the one that flies the planned true airspeed)."""
     vh = vel_mps[..., :2]
-    direction = attraction_direction(pos_m, vel_mps, target_m, has_target, params, leg_start_m)
+    if direction is None:  # (N, 2): :func:`attraction_direction`, if the caller has it
+        direction = attraction_direction(pos_m, vel_mps, target_m, has_target, params, leg_start_m)
     v_des = direction * speed_mps[..., None]
     a_h = (v_des - vh) / params.att_time_constant_s
     vz_des = desired_vertical_speed(target_m[..., 2] - pos_m[..., 2], planned_vs_mps, params)

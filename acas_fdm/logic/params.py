@@ -239,6 +239,7 @@ class LogicParams:
     # go on above is passed below, not chased up to the vertical band's edge. The own
     # aircraft is held where it is in that prediction (its split is what is chosen).
     split_passive_by_cpa: bool = False
+    split_cpa_horizon_s: float = 600.0
     # The split never closes in on other traffic near it horizontally (within
     # ``vertical_split_near_m``) faster than the altitude gain times the vertical gap beyond
     # this room, nor at all within it: a crowd's mean sense (the threats below outweighing
@@ -248,7 +249,6 @@ class LogicParams:
     # ... only for an aircraft with at most this many aircraft near it (0: whatever their
     # number).
     split_room_max_near: int = 0
-    split_cpa_horizon_s: float = 600.0
     # With the split on, the "climbing or descending" threshold for cooperative pairs
     # (at least ``vs_threshold_mps``): an aircraft splitting is not a climber to be
     # levelled off (measured: with 500 ft/min, level-off forces, which have no horizontal

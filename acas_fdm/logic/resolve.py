@@ -546,21 +546,9 @@ def commands(
     """The acceleration command of every aircraft, ``a_i = F_att + sum_j F_ij`` (a batch
     of runs and the pair ``layout`` as in :func:`avoidance`; the baselines are dense
     only)."""
-    att = attractive_force(
-        traffic.pos_m,
-        traffic.vel_mps,
-        plan.target_m,
-        plan.has_target,
-        plan.speed_mps,
-        plan.planned_vs_mps,
-        params,
-        plan.leg_start_m,
-    )
-    if params.resolver in (Resolver.MVP, Resolver.VO):
-        if layout is not None and not layout.dense:
-            raise ValueError("the mvp and vo baselines take the dense pair layout only")
-        return baseline(traffic, plan, att, params, u_max_mps2, range_m)
+    course = None
     if params.passive_miss_by_plan and params.resolver is Resolver.SFF:
+        # The attraction's course, once: for the attraction and for the plan's velocity.
         course = attraction_direction(
             traffic.pos_m,
             traffic.vel_mps,
@@ -573,6 +561,21 @@ def commands(
             [course * plan.speed_mps[..., None], traffic.vel_mps[..., 2:3]], axis=-1
         )
         traffic = replace(traffic, plan_vel_mps=planned)
+    att = attractive_force(
+        traffic.pos_m,
+        traffic.vel_mps,
+        plan.target_m,
+        plan.has_target,
+        plan.speed_mps,
+        plan.planned_vs_mps,
+        params,
+        plan.leg_start_m,
+        course,
+    )
+    if params.resolver in (Resolver.MVP, Resolver.VO):
+        if layout is not None and not layout.dense:
+            raise ValueError("the mvp and vo baselines take the dense pair layout only")
+        return baseline(traffic, plan, att, params, u_max_mps2, range_m)
     avo = avoidance(traffic, params, u_max_mps2, range_m, layout)
     if (
         params.att_accel_avoiding_mps2 < params.att_accel_max_mps2
