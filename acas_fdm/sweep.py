@@ -227,6 +227,8 @@ def execute_batch(tasks: Sequence[RunTask]) -> list[Row]:
                     parsed[doc_key] = base
                 resolver = Resolver(task.document.get("resolver", Resolver.SFF.value))
                 scenario = replace(base, logic=replace(base.logic, resolver=resolver))
+            except simulation.Interrupted:
+                raise  # a SIGTERM while parsing stops the sweep, as during a flight
             except Exception as exc:  # a failing run is data: recorded, the sweep goes on
                 _failed(rows[k], exc)
             else:
@@ -420,6 +422,8 @@ def _run_dask(batches: list[list[RunTask]], scheduler: str) -> Generator[Row, No
 
     from dask.distributed import Client, as_completed
 
+    from acas_fdm.simulation import Interrupted
+
     token = uuid.uuid4().hex[:8]  # two sweeps sharing a cluster never share task keys
     with Client(scheduler) as client:
         futures = {
@@ -431,6 +435,8 @@ def _run_dask(batches: list[list[RunTask]], scheduler: str) -> Generator[Row, No
         for fut in as_completed(futures):
             try:
                 rows = fut.result()
+            except Interrupted:
+                raise  # a SIGTERM of the sweep itself while it waits
             except Exception as exc:  # the worker died (e.g. KilledWorker): recorded
                 rows = [_failed(_task_row(task), exc) for task in futures[fut]]
             yield from rows

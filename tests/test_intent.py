@@ -8,7 +8,7 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from test_logic_properties import fleets
 
@@ -37,10 +37,25 @@ INTENT = replace(PARAMS, use_intent=True)
 ROOT = Path(__file__).resolve().parents[1]
 
 
+GRID_POINTS = 400_000
+
+
+def brute_horizon_s(pp_r: np.ndarray, pp_w: np.ndarray, lv: Levels) -> float:
+    """How far ahead the brute force looks: past twice the horizontal closest approach
+    and twice each level-off (a slow in-trail pair closes in over thousands of seconds),
+    at least 4000 s."""
+    ww = float(pp_w[0] ** 2 + pp_w[1] ** 2)
+    t_cpa = max(-float(pp_r[0] * pp_w[0] + pp_r[1] * pp_w[1]) / ww, 0.0) if ww > 0.0 else 0.0
+    levels = [float(x) for x in (lv.t_own_s[0, 0], lv.t_oth_s[0, 1]) if np.isfinite(x)]
+    return float(min(max(4000.0, 2.0 * t_cpa, *[2.0 * x for x in levels]), 1e6))
+
+
 def brute_miss2(pp_r: np.ndarray, pp_w: np.ndarray, lv: Levels, rho: float) -> float:
-    """min over a fine time grid of the scaled distance of the piecewise prediction of
-    one pair (slot [0, 1]), straight lines until each levels off."""
-    t = np.concatenate([np.linspace(0.0, 4000.0, 400001), [1e5, 1e6]])
+    """min over a fine time grid (:data:`GRID_POINTS` steps to :func:`brute_horizon_s`) of
+    the scaled distance of the piecewise prediction of one pair (slot [0, 1]), straight
+    lines until each levels off."""
+    horizon = brute_horizon_s(pp_r, pp_w, lv)
+    t = np.concatenate([np.linspace(0.0, horizon, GRID_POINTS + 1), [1e5, 1e6]])
     t_own, t_oth = float(lv.t_own_s[0, 0]), float(lv.t_oth_s[0, 1])
     vz_own, vz_oth = float(lv.vz_own_mps[0, 0]), float(lv.vz_oth_mps[0, 1])
     z_own = vz_own * np.minimum(t, t_own)
@@ -83,12 +98,24 @@ def test_without_intent_the_prediction_is_the_straight_lines() -> None:
     np.testing.assert_allclose(predicted_miss2(pp, INTENT, lv), predicted_miss2(pp, INTENT))
 
 
+# Found by the property test below (random seed): two level aircraft in trail, 4 km apart,
+# closing at 1 m/s, collide after 4021 s, beyond the brute force's old 4000 s grid.
+SLOW_IN_TRAIL = Traffic(
+    pos_m=np.array([[0.0, 0.0, 7620.0], [0.0, 4021.0, 7620.0]]),
+    vel_mps=np.array([[0.0, 222.0, 0.0], [0.0, 221.0, 0.0]]),
+    acc_mps2=np.zeros((2, 3)),
+    cooperative=np.array([False, False]),
+    address=np.array([0, 1]),
+)
+
+
 @settings(max_examples=200, deadline=None)
 @given(
     fleets(n_min=2, n_max=2),
     st.floats(-6000.0, 6000.0),
     st.floats(-6000.0, 6000.0),
 )
+@example(SLOW_IN_TRAIL, 0.0, 0.0)
 def test_levelled_miss_is_the_minimum_of_the_piecewise_prediction(
     traffic: Traffic, d_own_ft: float, d_oth_ft: float
 ) -> None:
@@ -102,9 +129,11 @@ def test_levelled_miss_is_the_minimum_of_the_piecewise_prediction(
     m2 = predicted_miss2(pp, INTENT, lv)
     assert m2[0, 1] == m2[1, 0]
     brute = brute_miss2(pp.r[0, 1], pp.w[0, 1], lv, INTENT.rho)
-    # The grid's step (0.01 s) bounds the error of the brute force from above.
+    step_s = brute_horizon_s(pp.r[0, 1], pp.w[0, 1], lv) / GRID_POINTS
+    # The grid's step bounds the error of the brute force from above (a scaled speed of at
+    # most 1000 m/s).
     assert m2[0, 1] <= brute * (1 + 1e-9) + 1e-6
-    assert m2[0, 1] >= brute - 2.0 * np.sqrt(brute) * 0.01 * 1000.0 - 1.0
+    assert m2[0, 1] >= brute - 2.0 * np.sqrt(brute) * step_s * 1000.0 - 1.0
 
 
 @settings(max_examples=200, deadline=None)

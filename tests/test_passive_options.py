@@ -74,8 +74,23 @@ def test_plan_miss_leaves_cooperative_pairs_alone(case: tuple[Traffic, np.ndarra
     np.testing.assert_array_equal(on.pair_force[0, 1], -on.pair_force[1, 0])
 
 
+@st.composite
+def converging(draw: st.DrawFn) -> tuple[Traffic, np.ndarray]:
+    """:func:`three` with the passive intruder drawn on a conflict with the own aircraft
+    (closest approach within h0, 60-300 s ahead, on the present velocities), so that the
+    own aircraft avoids it in most draws."""
+    t, plan = draw(three())
+    miss = np.array([_f(draw, -1.0, 1.0), _f(draw, -1.0, 1.0)]) * PARAMS.h0_m
+    ahead_s = _f(draw, 60.0, 300.0)
+    w = t.vel_mps[2, :2] - t.vel_mps[0, :2]
+    assume(float(w @ w) > 25.0)
+    pos = t.pos_m.copy()
+    pos[2, :2] = miss - w * ahead_s
+    return replace(t, pos_m=pos), plan
+
+
 @settings(max_examples=300, deadline=None)
-@given(three())
+@given(converging())
 def test_plan_miss_never_moves_towards_the_plans_closest_approach(
     case: tuple[Traffic, np.ndarray],
 ) -> None:

@@ -421,3 +421,20 @@ def test_a_traffic_sweep_runs_on_dask_unchanged(tmp_path: Path, dask_cluster: st
     local = _rows(tmp_path / "local" / "runs.csv")
     assert len(local) == 4 and all(r["status"] == "ok" for r in local)
     assert _without_wall(_rows(tmp_path / "dask" / "runs.csv")) == _without_wall(local)
+
+
+def test_a_sigterm_while_a_run_is_parsed_stops_the_sweep(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The SIGTERM handler raises ``Interrupted`` wherever the main process is: while a
+    run's scenario is being parsed it must stop the sweep, not be recorded as that run's
+    failure (the sweep then went on and exited 0: a race seen once in tests/test_cli.py)."""
+    from acas_fdm.io import scenario_file
+    from acas_fdm.simulation import Interrupted
+
+    spec = parse_sweep({"sweep": {"base": BASE.name, "seeds": 1}}, ROOT / "scenarios" / "x.toml")
+
+    def interrupted(*args: Any, **kwargs: Any) -> Any:
+        raise Interrupted(signal.SIGTERM)
+
+    monkeypatch.setattr(scenario_file, "parse_scenario", interrupted)
+    with pytest.raises(Interrupted):
+        sweep.execute_batch(spec.tasks())
