@@ -69,6 +69,10 @@ class Performance:
     alt_m: tuple[float, ...]
     climb_mps: tuple[float, ...]  # largest steady climb rate (>= 0)
     descent_mps: tuple[float, ...]  # largest steady descent rate (>= 0, a magnitude)
+    # The lowest calibrated airspeed at which the type still holds a 300 ft/min climb (the
+    # residual climb of a jet's maximum altitude), by ``alt_m``; optional. Slower, near its
+    # ceiling, an airliner cannot accelerate again: the guidance slows none below it.
+    residual_climb_cas_min_mps: tuple[float, ...] | None = None
 
     def climb_max_mps(self, alt_m: float) -> float:
         import numpy as np
@@ -82,6 +86,7 @@ class Performance:
 
 
 PERFORMANCE_KEYS = ("alt_ft", "climb_fpm", "descent_fpm")
+PERFORMANCE_OPTIONAL_KEYS = ("residual_climb_cas_min_kt",)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -163,13 +168,14 @@ def parse_type_file(path: Path) -> AircraftType:
 def _performance(path: Path, raw: Any) -> Performance:
     if not isinstance(raw, dict):
         raise InputError(path, "performance", "expected a table")
+    known = PERFORMANCE_KEYS + PERFORMANCE_OPTIONAL_KEYS
     for key in raw:
-        if key not in PERFORMANCE_KEYS:
-            raise InputError(
-                path, f"performance.{key}", f"unknown key; expected {list(PERFORMANCE_KEYS)}"
-            )
+        if key not in known:
+            raise InputError(path, f"performance.{key}", f"unknown key; expected {list(known)}")
     arrays: dict[str, list[float]] = {}
-    for key in PERFORMANCE_KEYS:
+    for key in known:
+        if key in PERFORMANCE_OPTIONAL_KEYS and key not in raw:
+            continue
         v = raw.get(key)
         if (
             not isinstance(v, list)
@@ -179,14 +185,16 @@ def _performance(path: Path, raw: Any) -> Performance:
             raise InputError(
                 path, f"performance.{key}", f"expected a non-empty array of numbers, got {v!r}"
             )
-        if key != "alt_ft" and any(x < 0 for x in v):
+        if key.endswith("_kt") and any(x <= 0 for x in v):
+            raise InputError(path, f"performance.{key}", "expected speeds > 0")
+        if key.endswith("_fpm") and any(x < 0 for x in v):
             raise InputError(path, f"performance.{key}", "expected rates >= 0 (magnitudes)")
         arrays[key] = [float(x) for x in v]
     alts = arrays["alt_ft"]
     if any(b <= a for a, b in itertools.pairwise(alts)):
         raise InputError(path, "performance.alt_ft", "expected increasing altitudes")
-    for key in ("climb_fpm", "descent_fpm"):
-        if len(arrays[key]) != len(alts):
+    for key in ("climb_fpm", "descent_fpm", *PERFORMANCE_OPTIONAL_KEYS):
+        if key in arrays and len(arrays[key]) != len(alts):
             raise InputError(
                 path, f"performance.{key}", f"expected {len(alts)} values, one per alt_ft"
             )
@@ -194,4 +202,9 @@ def _performance(path: Path, raw: Any) -> Performance:
         alt_m=tuple(a * FT for a in alts),
         climb_mps=tuple(c * FPM for c in arrays["climb_fpm"]),
         descent_mps=tuple(d * FPM for d in arrays["descent_fpm"]),
+        residual_climb_cas_min_mps=(
+            tuple(v * KT for v in arrays["residual_climb_cas_min_kt"])
+            if "residual_climb_cas_min_kt" in arrays
+            else None
+        ),
     )

@@ -8,7 +8,12 @@
   vertical acceleration bound takes to stop the fastest climb, so the capped target never
   moves faster than that bound: the climb rate shrinks to 0 at the ceiling);
 - true-airspeed target ``V + a_long * lead``, its change per cycle limited by the
-  longitudinal acceleration bound, within the CAS / Mach range at the current altitude.
+  longitudinal acceleration bound, within the CAS / Mach range at the current altitude,
+  and never below the speed floor of the type's residual climb (``[performance]``
+  ``residual_climb_cas_min_kt``: the lowest speed still holding 300 ft/min, which near the
+  ceiling is well above the CAS floor) unless the aircraft is already slower: a speed
+  reduction an airliner near its ceiling could not recover from (behind the power curve
+  it sinks to hold the speed) is not asked for.
 
 Route following is the same path: the attractive force is part of the command, so an
 aircraft flies its plan when nothing threatens it.
@@ -24,17 +29,35 @@ loop absorbs it.) No wind set: the air velocity is the ground velocity, bit for 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 from numpy.typing import NDArray
 
+from acas_fdm.aircraft import Performance
 from acas_fdm.atmosphere import cas_to_tas, speed_of_sound
 from acas_fdm.dynamics.base import Envelope, FleetState, Setpoints
 from acas_fdm.units import G0
 from acas_fdm.wind import air_velocity
 
 F64 = NDArray[np.float64]
+
+# Altitude grid of the residual-climb speed floors (every aircraft's table on one grid, so
+# that one vectorised lookup serves a fleet of mixed types).
+FLOOR_STEP_M = 100.0
+FLOOR_GRID_M = np.arange(0.0, 20_000.0 + FLOOR_STEP_M, FLOOR_STEP_M)
+
+
+def floor_table(perf: Performance | None) -> F64:
+    """A type's residual-climb CAS floor on ``FLOOR_GRID_M``: linear between its table's
+    altitudes, its last value above them, 0 (no floor beyond the envelope's) below them or
+    without a table."""
+    if perf is None or perf.residual_climb_cas_min_mps is None:
+        return np.zeros(len(FLOOR_GRID_M))
+    out = np.interp(FLOOR_GRID_M, perf.alt_m, perf.residual_climb_cas_min_mps)
+    out[FLOOR_GRID_M < perf.alt_m[0]] = 0.0
+    return out
 
 
 @dataclass(frozen=True, slots=True)
@@ -53,15 +76,45 @@ class EnvelopeArrays:
     mach_max: F64
     avoid_accel_max_mps2: F64
     ceiling_m: F64
+    # (n, len(FLOOR_GRID_M)) residual-climb CAS floors (``floor_table``), or None: no
+    # aircraft has one.
+    cas_floor_mps: F64 | None = field(default=None)
 
     @classmethod
-    def of(cls, envelopes: list[Envelope]) -> EnvelopeArrays:
-        names = cls.__dataclass_fields__
-        return cls(**{k: np.array([getattr(e, k) for e in envelopes]) for k in names})
+    def of(
+        cls, envelopes: list[Envelope], performances: Sequence[Performance | None] | None = None
+    ) -> EnvelopeArrays:
+        names = [f.name for f in fields(cls) if f.name != "cas_floor_mps"]
+        floors = None
+        if performances is not None and any(
+            p is not None and p.residual_climb_cas_min_mps is not None for p in performances
+        ):
+            floors = np.stack([floor_table(p) for p in performances])
+        return cls(
+            **{k: np.array([getattr(e, k) for e in envelopes]) for k in names},
+            cas_floor_mps=floors,
+        )
 
     def rows(self, rows: NDArray[np.intp]) -> EnvelopeArrays:
         """The envelopes of the aircraft ``rows`` only."""
-        return EnvelopeArrays(**{k: getattr(self, k)[rows] for k in self.__dataclass_fields__})
+        names = [f.name for f in fields(self) if f.name != "cas_floor_mps"]
+        floors = self.cas_floor_mps
+        return EnvelopeArrays(
+            **{k: getattr(self, k)[rows] for k in names},
+            cas_floor_mps=None if floors is None else floors[rows],
+        )
+
+    def cas_floor(self, alt_m: F64) -> F64 | None:
+        """The residual-climb CAS floor of each aircraft at ``alt_m`` (None: none has one).
+        ``a + (b - a) w``: a type's constant stretch is its value bit for bit."""
+        if self.cas_floor_mps is None:
+            return None
+        last = len(FLOOR_GRID_M) - 1
+        x = np.minimum(np.maximum(alt_m / FLOOR_STEP_M, 0.0), float(last))
+        i0 = np.minimum(x.astype(np.intp), last - 1)
+        rows = np.arange(len(alt_m))
+        a = self.cas_floor_mps[rows, i0]
+        return a + (self.cas_floor_mps[rows, i0 + 1] - a) * (x - i0)
 
     def tas_limits(self, alt_m: F64) -> tuple[F64, F64]:
         # Both CAS limits in one conversion (element-wise the same as two calls).
@@ -123,7 +176,12 @@ def setpoints(
         tas = _clip(tas, previous.tas_mps - dv, previous.tas_mps + dv)
     vs = _clip(vs, env.vs_min_mps, env.vs_max_mps)
     vs = np.minimum(vs, ceiling_vs_limit(state.pos_m[:, 2], env, gp))
-    tas_min, tas_max = env.tas_limits(state.pos_m[:, 2])
+    alt = state.pos_m[:, 2]
+    tas_min, tas_max = env.tas_limits(alt)
+    floor = env.cas_floor(alt)
+    if floor is not None:
+        # Never slower than the floor, unless already slower (then not slower than now).
+        tas_min = np.maximum(tas_min, np.minimum(cas_to_tas(floor, alt), speed))
     tas = _clip(tas, tas_min, tas_max)
     return Setpoints(bank_rad=bank, vs_mps=vs, tas_mps=tas)
 

@@ -310,7 +310,7 @@ def run_batch(
     specs = tuple(s for sc in scenarios for s in sc.aircraft)  # B * n, run by run
     types = [load_type(s.type_name) for s in specs]
     envelopes = [t.envelope for t in types]
-    env = EnvelopeArrays.of(envelopes)
+    env = EnvelopeArrays.of(envelopes, [t.performance for t in types])
     initial = [
         InitialState(
             aircraft_id=s.aircraft_id,
