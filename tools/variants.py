@@ -115,6 +115,11 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "room1500": {"split_room_ft": 1500.0},
     "room1200n2": {"split_room_ft": 1200.0, "split_room_max_near": 2},
     "room1200n4": {"split_room_ft": 1200.0, "split_room_max_near": 4},
+    # The release's prediction extrapolates a climb or descent for at most this long
+    # (issue 9, round 29: Lincoln nuisance, level-offs against traffic 13,000 ft away).
+    "vhor60": {"release_vertical_horizon_s": 60.0},
+    "vhor120": {"release_vertical_horizon_s": 120.0},
+    "vhor180": {"release_vertical_horizon_s": 180.0},
     "band1400": {"vertical_band_ft": 1400.0},
     "band1900": {"vertical_band_ft": 1900.0},
     "band3000": {"vertical_band_ft": 3000.0},

@@ -180,6 +180,12 @@ class LogicParams:
     # climb that will stop short of the other's level is not a conflict) instead of on
     # straight lines. Off: the straight-line prediction (the paper's).
     use_intent: bool = False
+    # Without intent (or beyond it): the release's prediction extrapolates a climb or
+    # descent for at most this long, level after (s; 0: for ever, the straight line). A
+    # 2000 ft/min descent 13,000 ft above a climber is not a conflict three minutes out:
+    # both level off long before (Lincoln encounters: most of the nuisance). Symmetric in
+    # the pair (both aircraft's times are judged alike), so cooperative pairs stay exact.
+    release_vertical_horizon_s: float = 0.0
     # Passive intruders signed by the predicted miss (as ``SignBy.MISS``) whatever
     # ``sign_by``: the own aircraft takes full responsibility and never manoeuvres so as
     # to reduce the predicted miss distance.

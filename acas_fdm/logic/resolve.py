@@ -141,7 +141,7 @@ def avoidance(
         # approach, q ~ 0, is still avoided).
         dw = np.sqrt(np.einsum("...ijk,...ijk->...ij", pp.w * scale_vector(params), pp.w))
         avoiding &= pp.q <= params.grad_guard * pp.d * dw
-    levels = intent_levels(traffic, pp) if params.use_intent else None
+    levels = release_levels(traffic, pp, params)
     fade = release(pp, pp, pot.u_raw, visible, params, levels)
     if fade is not None:
         avoiding &= fade > 0.0
@@ -398,6 +398,34 @@ def intent_levels(traffic: Traffic, pp: PairParameters) -> Levels | None:
         t_oth_s=np.broadcast_to(t_oth, shape),
         vz_own_mps=vz[..., :, None],
         vz_oth_mps=np.broadcast_to(vz_oth, shape),
+    )
+
+
+def release_levels(traffic: Traffic, pp: PairParameters, params: LogicParams) -> Levels | None:
+    """The level-off times the release predicts each pair's miss with: the broadcast
+    intent (``use_intent``), and at most ``release_vertical_horizon_s`` of climb or descent
+    for any aircraft moving vertically (None: the straight lines)."""
+    levels = intent_levels(traffic, pp) if params.use_intent else None
+    h = params.release_vertical_horizon_s
+    if h <= 0.0:
+        return levels
+    lay = pp.layout
+    vz = traffic.vel_mps[..., 2]
+    vz_oth = lay.oth(vz) if traffic.perceived is None else pp.vel_oth[..., 2]
+    shape = pp.d.shape
+    t_own = np.where(np.abs(vz) > LEVEL_VS_MPS, h, np.inf)[..., :, None]
+    t_oth = np.broadcast_to(np.where(np.abs(vz_oth) > LEVEL_VS_MPS, h, np.inf), shape)
+    if levels is None:
+        return Levels(
+            t_own_s=t_own,
+            t_oth_s=t_oth,
+            vz_own_mps=vz[..., :, None],
+            vz_oth_mps=np.broadcast_to(vz_oth, shape),
+        )
+    return replace(
+        levels,
+        t_own_s=np.minimum(levels.t_own_s, t_own),
+        t_oth_s=np.minimum(levels.t_oth_s, t_oth),
     )
 
 
