@@ -193,3 +193,84 @@ def test_split_room_bounds_the_climb_towards_a_neighbour_above() -> None:
     assert 0.0 < held[0, 2] <= bound + 1e-12
     # The aircraft below it (AC2, splitting down from AC1) has nobody below: unbounded.
     assert held[1, 2] == pytest.approx(free[1, 2])
+
+
+def _split_sandwich(dz_above_ft: float) -> Traffic:
+    """AC1 level; a co-altitude head-on threat 300 ft below it (AC2, which splits it up)
+    and a neighbour ``dz_above_ft`` above, head-on too, 5 NM ahead (AC3)."""
+    v = 450.0 * KT
+    z = 30000.0 * FT
+    return Traffic(
+        pos_m=np.array(
+            [
+                [0.0, 0.0, z],
+                [0.0, 6.0 * NM, z - 300.0 * FT],
+                [0.5 * NM, 5.0 * NM, z + dz_above_ft * FT],
+            ]
+        ),
+        vel_mps=np.array([[0.0, v, 0.0], [0.0, -v, 0.0], [0.0, -v, 0.0]]),
+        acc_mps2=np.zeros((3, 3)),
+        cooperative=np.array([True, True, True]),
+        address=np.array([1, 2, 3]),
+    )
+
+
+def test_split_toward_unfaded_holds_an_aircraft_under_a_neighbour_near_the_band_edge() -> None:
+    """Pushed up by a threat 300 ft below, AC1 climbs towards AC3 1900 ft above: that pair,
+    near the split band's edge (2000 ft), is faded to almost nothing (sense 0.375). Unfaded
+    on the side the split moves towards, AC3 weighs its full sense and AC1 holds (0). AC2,
+    below both, moves away from both: unchanged. With AC3 1000 ft above (inside the fade's
+    start) the option changes nothing."""
+    u = np.full(3, 3.0)
+    on = replace(PARAMS, split_toward_unfaded=True)
+    t = _split_sandwich(1900.0)
+    sense_off, split_off = vertical_split(t, avoidance(t, PARAMS, u), PARAMS, u)
+    sense_on, split_on = vertical_split(t, avoidance(t, on, u), on, u)
+    assert split_off[0] and split_on[0]
+    assert sense_off[0] > 0.3  # up, towards AC3
+    assert abs(sense_on[0]) < 1e-12
+    assert sense_on[1] == sense_off[1] == -1.0
+    near = _split_sandwich(1000.0)
+    a0 = vertical_split(near, avoidance(near, PARAMS, u), PARAMS, u)[0]
+    a1 = vertical_split(near, avoidance(near, on, u), on, u)[0]
+    np.testing.assert_array_equal(a0, a1)
+
+
+@st.composite
+def stack(draw: st.DrawFn) -> Traffic:
+    """Two to five level aircraft within 8 NM horizontally and 2000 ft vertically (the
+    split's band and its edge fade), cooperative or passive."""
+    n = draw(st.integers(2, 5))
+    pos = [[0.0, 0.0, 10000.0]]
+    for _ in range(n - 1):
+        e, nn = _f(draw, -7, 7) * NM, _f(draw, -7, 7) * NM
+        assume(np.hypot(e, nn) > 0.5 * NM)
+        pos.append([e, nn, 10000.0 + _f(draw, -2000, 2000) * FT])
+    coop = [True] + [draw(st.booleans()) for _ in range(n - 1)]
+    return Traffic(
+        pos_m=np.array(pos),
+        vel_mps=np.array([_vel(draw) for _ in range(n)]),
+        acc_mps2=np.zeros((n, 3)),
+        cooperative=np.array(coop),
+        address=np.arange(1, n + 1),
+    )
+
+
+@settings(max_examples=300, deadline=None)
+@given(stack())
+def test_split_toward_unfaded_never_moves_further_towards_anyone(traffic: Traffic) -> None:
+    """Unfading the pairs on the side the split moves towards can only slow that motion
+    (or turn it): ``sign(s_off) * s_on <= |s_off|``; the pair forces are untouched (the
+    exact antisymmetry of the cooperative ones with them), and two cooperative aircraft
+    alone still split in mirror image."""
+    n = len(traffic.pos_m)
+    u = np.full(n, 3.0)
+    on = replace(PARAMS, split_toward_unfaded=True)
+    avo_off, avo_on = avoidance(traffic, PARAMS, u), avoidance(traffic, on, u)
+    np.testing.assert_array_equal(avo_on.pair_force, avo_off.pair_force)
+    s_off, split_off = vertical_split(traffic, avo_off, PARAMS, u)
+    s_on, split_on = vertical_split(traffic, avo_on, on, u)
+    np.testing.assert_array_equal(split_on, split_off)
+    assert np.all(np.sign(s_off) * s_on <= np.abs(s_off) + 1e-12)
+    if n == 2 and traffic.cooperative.all():
+        assert s_on[0] == -s_on[1]

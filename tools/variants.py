@@ -120,6 +120,10 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "vhor60": {"release_vertical_horizon_s": 60.0},
     "vhor120": {"release_vertical_horizon_s": 120.0},
     "vhor180": {"release_vertical_horizon_s": 180.0},
+    # The split's edge fade only for the pairs it moves away from (round 30: Figure 11 on
+    # seeds 10-29), alone and with the intent (whose Lincoln nuisance is 0 %).
+    "toward": {"split_toward_unfaded": True},
+    "intenttoward": {"split_toward_unfaded": True, "use_intent": True},
     "band1400": {"vertical_band_ft": 1400.0},
     "band1900": {"vertical_band_ft": 1900.0},
     "band3000": {"vertical_band_ft": 3000.0},

@@ -252,6 +252,11 @@ class LogicParams:
     # a faded one above) must not drive an aircraft into a neighbour 1900 ft above that
     # is itself pushed down (Figure 11, n = 16, R = 22 NM, seed 14). 0: off.
     split_room_m: float = 0.0
+    # The edge fade (``vertical_split_fade_m``) weighs only the pairs the split moves away
+    # from: the mean sense is computed once with it, then again with the pairs on the side
+    # it moves towards at their full sense (-+1): a neighbour 1900 ft above, which the fade
+    # leaves almost no weight, holds an aircraft that its threats below push up.
+    split_toward_unfaded: bool = False
     # ... only for an aircraft with at most this many aircraft near it (0: whatever their
     # number).
     split_room_max_near: int = 0

@@ -769,12 +769,17 @@ def vertical_split(
     senses = split_senses(pp.r, traffic.address, lay)
     if params.split_passive_by_cpa:
         senses = np.where(coop_oth, senses, _passive_cpa_senses(traffic, avo, params, senses))
+    full = senses
     if params.vertical_split_fade_m < params.vertical_split_band_m:
         fade = (params.vertical_split_band_m - np.abs(pp.r[..., 2])) / (
             params.vertical_split_band_m - params.vertical_split_fade_m
         )
         senses = senses * np.minimum(fade, 1.0)
     sense = (weight * senses).sum(axis=-1) / np.where(total > 0.0, total, 1.0)
+    if params.split_toward_unfaded and senses is not full:
+        # The pairs the split moves towards (their sense opposite to the mean) unfaded.
+        senses = np.where(full * sense[..., :, None] < 0.0, full, senses)
+        sense = (weight * senses).sum(axis=-1) / np.where(total > 0.0, total, 1.0)
     return sense, total > 0.0
 
 
