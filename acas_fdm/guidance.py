@@ -13,7 +13,8 @@
   ``residual_climb_cas_min_kt``: the lowest speed still holding 300 ft/min, which near the
   ceiling is well above the CAS floor) unless the aircraft is already slower: a speed
   reduction an airliner near its ceiling could not recover from (behind the power curve
-  it sinks to hold the speed) is not asked for.
+  it sinks to hold the speed) is not asked for. The floor is the 6-DOF models' (the
+  simulation gives it to JSBSim runs only: the point mass has no power curve).
 
 Route following is the same path: the attractive force is part of the command, so an
 aircraft flies its plan when nothing threatens it.

@@ -310,7 +310,13 @@ def run_batch(
     specs = tuple(s for sc in scenarios for s in sc.aircraft)  # B * n, run by run
     types = [load_type(s.type_name) for s in specs]
     envelopes = [t.envelope for t in types]
-    env = EnvelopeArrays.of(envelopes, [t.performance for t in types])
+    # The residual-climb speed floor is the 6-DOF models' power curve (behind it a JSBSim
+    # airliner near its ceiling cannot accelerate again); the point mass has none: it slows
+    # and accelerates within its envelope at any altitude, so it flies without the floor
+    # (measured with it: docs/experiments.md, round 28).
+    env = EnvelopeArrays.of(
+        envelopes, [t.performance for t in types] if model is Model.JSBSIM else None
+    )
     initial = [
         InitialState(
             aircraft_id=s.aircraft_id,

@@ -3,7 +3,8 @@
 read and validated, the guidance slows no aircraft below it unless it is already slower,
 changes nothing bit for bit where the floor is the envelope's own, and on JSBSim it keeps an
 A320 near its ceiling from being slowed behind the power curve (Lincoln seed 130: without
-the floor it sinks 2100 ft while the logic asks for level flight)."""
+the floor it sinks 2100 ft while the logic asks for level flight). The point mass, which has
+no power curve, flies without it."""
 
 from __future__ import annotations
 
@@ -185,14 +186,15 @@ after_s = 300.0
 """
 
 
-def _fly_seed130(tmp_path: Path, configs: Path | None) -> pd.DataFrame:
+def _fly_seed130(tmp_path: Path, configs: Path | None, model: str = "jsbsim") -> pd.DataFrame:
     scenario = tmp_path / "s130.toml"
     scenario.write_text(SEED130)
-    out = tmp_path / ("floor" if configs is None else "nofloor")
+    out = tmp_path / (("floor" if configs is None else "nofloor") + model)
     env = dict(os.environ)
     if configs is not None:
         env["ACAS_FDM_AIRCRAFT_DIR"] = str(configs)
-    cmd = [sys.executable, "-m", "acas_fdm.cli", "fly", str(scenario), "--out", str(out), "--quiet"]
+    cmd = [sys.executable, "-m", "acas_fdm.cli", "fly", str(scenario), "--out", str(out), "--quiet",
+           "--model", model]  # fmt: skip
     proc = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, check=False)
     assert proc.returncode == 0, proc.stderr[-600:]
     return pd.read_csv(out / "summary.csv")
@@ -212,3 +214,12 @@ def test_jsbsim_a320_near_its_ceiling_keeps_its_level(tmp_path: Path) -> None:
     a320.write_text(text[:start] + text[text.index("\n", start) + 1 :])
     without = _fly_seed130(tmp_path, configs)
     assert without["max_alt_dev_ft"].max() > 1000.0, without.to_string()
+    # The point mass flies without the floor: the same reports with the row or without.
+    pm, pm_without = (
+        _fly_seed130(tmp_path, None, "pointmass"),
+        _fly_seed130(tmp_path, configs, "pointmass"),
+    )
+    pd.testing.assert_frame_equal(pm, pm_without)
+    for name in ("trajectory.csv", "pairs.csv", "events.csv"):
+        a = (tmp_path / "floorpointmass" / name).read_bytes()
+        assert a == (tmp_path / "nofloorpointmass" / name).read_bytes(), name
