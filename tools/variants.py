@@ -124,6 +124,10 @@ VARIANTS: dict[str, dict[str, Any]] = {
     # seeds 10-29), alone and with the intent (whose Lincoln nuisance is 0 %).
     "toward": {"split_toward_unfaded": True},
     "intenttoward": {"split_toward_unfaded": True, "use_intent": True},
+    # A passive intruder's tie by the side the own aircraft is turning to (round 33:
+    # chatter against slow overtaking passive intruders).
+    "tieturn": {"passive_tie_by_turn_mps2": 0.1},
+    "tieturn03": {"passive_tie_by_turn_mps2": 0.3},
     "band1400": {"vertical_band_ft": 1400.0},
     "band1900": {"vertical_band_ft": 1900.0},
     "band3000": {"vertical_band_ft": 3000.0},

@@ -197,6 +197,13 @@ class LogicParams:
     # predicted side flips as the own aircraft turns or brakes, and the sense with it,
     # every few cycles (bank reversals, no resolution).
     passive_miss_by_plan: bool = False
+    # ... and where that side is a tie (``tie_tolerance``) against a passive intruder, the
+    # side the own aircraft is already turning to (its horizontal acceleration along the
+    # sliding line, when above this, m/s^2), not the rules of the air: a stateless
+    # hysteresis. Without it, a slow overtaking passive intruder puts the predicted miss
+    # on the tie's edge, and the sense flips between the miss's side and the rules' every
+    # few seconds (mixdev seed 20715: 35 bank reversals). 0: off.
+    passive_tie_by_turn_mps2: float = 0.0
     # Sliding direction strategy.
     sign_by: SignBy = SignBy.LOS_RIGHT
     tie_break: TieBreak = TieBreak.LOS_RIGHT

@@ -177,6 +177,12 @@ def sliding_directions(
             # Against a passive intruder: the miss of the own plan, not of the manoeuvre.
             w = np.where(coop[..., None], w, v_oth - plan_vel_mps[..., :, None, :])
         m_sign, m_tie = _miss_signs(l_hat, r, w, tie_sign, params)
+        if params.passive_tie_by_turn_mps2 > 0.0:
+            # A passive intruder's tie: the side the own aircraft is turning to, if it is.
+            a_h = acc_mps2[..., :, None, :2]
+            turn = l_hat[..., 0] * a_h[..., 0] + l_hat[..., 1] * a_h[..., 1]
+            by_turn = m_tie & ~coop & (np.abs(turn) > params.passive_tie_by_turn_mps2)
+            m_sign = np.where(by_turn, _sign(turn), m_sign)
         by_miss = True if params.sign_by is SignBy.MISS else ~coop
         h_sign = np.where(by_miss, m_sign, h_sign)
         tie = np.where(by_miss, m_tie, tie)
