@@ -39,6 +39,8 @@ def pairs_within(pos_m: F64, radius_m: float | F64) -> tuple[I64, I64]:
         found = tree.query_pairs(float(radii[b]) * (1.0 + 1e-9) + MARGIN_M, output_type="ndarray")
         firsts.append(found[:, 0].astype(np.int64) + b * n)
         seconds.append(found[:, 1].astype(np.int64) + b * n)
+    if runs == 1:
+        return firsts[0], seconds[0]
     first = np.concatenate(firsts) if firsts else np.zeros(0, dtype=np.int64)
     second = np.concatenate(seconds) if seconds else np.zeros(0, dtype=np.int64)
     return first, second

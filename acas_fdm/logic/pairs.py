@@ -102,23 +102,26 @@ def from_pairs(first: I64, second: I64, batch_shape: tuple[int, ...], n: int) ->
     indices over the batch, ``run * n + i``; each pair once, never across runs): both
     directions, each aircraft's neighbours in ascending order."""
     total = int(np.prod(batch_shape, dtype=np.int64)) * n
+    m = len(first)
     src = np.concatenate([first, second]).astype(np.int64)
     dst = np.concatenate([second, first]).astype(np.int64)
-    order = np.lexsort((dst, src))
+    # Each directed pair's code is unique: sorting the codes sorts by (src, dst).
+    order = np.argsort(src * total + dst)
     src, dst = src[order], dst[order]
     deg = np.bincount(src, minlength=total)
     k = max(int(deg.max()) if len(deg) else 0, 1)
     start = np.cumsum(deg) - deg
-    slot = np.arange(len(src), dtype=np.int64) - start[src]
-    index = np.repeat(np.arange(total, dtype=np.int64), k).reshape(total, k)
-    index[src, slot] = dst
-    valid = np.zeros((total, k), dtype=bool)
-    valid[src, slot] = True
-    # The reverse of (src, dst) is (dst, src): find it among the sorted codes.
-    code = src * total + dst
-    where = np.searchsorted(code, dst * total + src)
-    reverse = np.arange(total * k, dtype=np.int64).reshape(total, k)
-    reverse[src, slot] = src[where] * k + slot[where]
+    # The flat slot (over the batch's aircraft times k) of each sorted pair.
+    flat = src * k + (np.arange(2 * m, dtype=np.int64) - start[src])
+    index = np.repeat(np.arange(total, dtype=np.int64), k)
+    index[flat] = dst
+    valid = np.zeros(total * k, dtype=bool)
+    valid[flat] = True
+    # The reverse of the pair at ``order[e]`` of the unsorted list is at ``order[e] +- m``.
+    where = np.empty(2 * m, dtype=np.int64)
+    where[order] = np.arange(2 * m, dtype=np.int64)
+    reverse = np.arange(total * k, dtype=np.int64)
+    reverse[flat] = flat[where[(order + m) % (2 * m)]] if m else flat
     shape = (*batch_shape, n, k)
     return Layout(
         n,
