@@ -271,6 +271,19 @@ def potential(
         return _potential(pp, params, vel_mps, eta_scale, u_max_mps2, visible, range_m, gradients)
 
 
+@dataclass(frozen=True, slots=True)
+class PotentialValues:
+    """What :func:`potential` computes before the gradients, kept so that the gradients
+    of some pairs only (a sparse layout's avoiding pairs) can be computed from it."""
+
+    p_all: F64  # (..., N, K, 3) stacked (tau, s, d)
+    x: F64  # (..., N, K, 3) p / p0
+    terms: F64  # (..., N, K, 3) unsaturated U^tau, U^s, U^d
+    dominant: I64  # (..., N, K)
+    u_raw: F64  # (..., N, K)
+    u: F64  # (..., N, K)
+
+
 def _potential(
     pp: PairParameters,
     params: LogicParams,
@@ -282,6 +295,28 @@ def _potential(
     gradients: bool = True,
 ) -> Potential:
     """:func:`potential`, floating-point errors ignored by the caller."""
+    v = potential_values(pp, params, eta_scale, u_max_mps2, visible, range_m)
+    if not gradients:
+        empty = np.zeros((*v.u.shape[:-1], 0, 3))
+        return Potential(
+            u=v.u, u_raw=v.u_raw, dominant=v.dominant, grad=empty, normal=empty, active=v.u > 0.0
+        )
+    grad, normal = potential_gradients(pp, params, vel_mps, eta_scale, v)
+    return Potential(
+        u=v.u, u_raw=v.u_raw, dominant=v.dominant, grad=grad, normal=normal, active=v.u > 0.0
+    )
+
+
+def potential_values(
+    pp: PairParameters,
+    params: LogicParams,
+    eta_scale: F64,
+    u_max_mps2: F64,
+    visible: B,
+    range_m: F64 | None,
+) -> PotentialValues:
+    """The values of :func:`potential` (no gradients); floating-point errors ignored by
+    the caller."""
     p_all = stacked(pp)
     p0_all, eta_p = minima(params), etas(params)
     x = p_all / p0_all
@@ -291,23 +326,35 @@ def _potential(
     u_raw = _pick(is_tau, is_s, terms)
     u_raw = np.where(visible, u_raw, 0.0)
     u = np.minimum(u_raw, u_max_mps2[..., :, None])
-    if not gradients:
-        empty = np.zeros((*u.shape[:-1], 0, 3))
-        return Potential(u=u, u_raw=u_raw, dominant=dom, grad=empty, normal=empty, active=u > 0.0)
+    return PotentialValues(p_all=p_all, x=x, terms=terms, dominant=dom, u_raw=u_raw, u=u)
+
+
+def potential_gradients(
+    pp: PairParameters,
+    params: LogicParams,
+    vel_mps: F64,
+    eta_scale: F64,
+    v: PotentialValues,
+) -> tuple[F64, F64]:
+    """The gradient of the dominating potential and the (blended) unit normal, from the
+    values ``v`` of the same pairs; floating-point errors ignored by the caller."""
+    p0_all, eta_p = minima(params), etas(params)
+    dom = v.dominant
+    is_tau, is_s = (dom == TAU)[..., None], (dom == S)[..., None]
     g_tau, g_s, g_d = _gradients(pp, params, vel_mps)
     g_p = np.where(is_tau, g_tau, np.where(is_s, g_s, g_d))
     # Where a guarded denominator still overflowed, fall back on the distance gradient.
     g_p = np.where(np.isfinite(g_p).all(axis=-1, keepdims=True), g_p, g_d)
     # dU/dp < 0 everywhere in the reaction volume: grad U points along -grad p.
-    p = _pick(is_tau, is_s, p_all)
+    p = _pick(is_tau, is_s, v.p_all)
     p0 = p0_all[dom]
     eta = eta_p[dom] * eta_scale
     du_dp = np.where(p > p0, -eta * p0 / (p - p0) ** 2, np.nan)
     grad = du_dp[..., None] * g_p
     normal = _unit_normal(g_p)
     if params.normal_blend > 0.0:
-        normal = _blended_normal(normal, terms, x, (g_tau, g_s, g_d), params.normal_blend)
-    return Potential(u=u, u_raw=u_raw, dominant=dom, grad=grad, normal=normal, active=u > 0.0)
+        normal = _blended_normal(normal, v.terms, v.x, (g_tau, g_s, g_d), params.normal_blend)
+    return grad, normal
 
 
 def _unit_normal(g: F64) -> F64:

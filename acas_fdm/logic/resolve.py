@@ -19,9 +19,12 @@ from acas_fdm.logic.field import (
     PairParameters,
     Perceived,
     Potential,
+    PotentialValues,
     pair_parameters,
     potential,
+    potential_gradients,
     potential_terms,
+    potential_values,
     scale_vector,
 )
 from acas_fdm.logic.pairs import G, Layout, dense
@@ -134,7 +137,20 @@ def avoidance(
     # other pairs' forces are 0 whatever their direction, and each pair's numbers are its
     # own, so the commands are the same.
     compact = not lay.dense and traffic.perceived is None
-    pot = potential(pp, params, vel, eta_scale, u_max_mps2, visible, range_m, not compact)
+    if compact:
+        with np.errstate(all="ignore"):
+            values = potential_values(pp, params, eta_scale, u_max_mps2, visible, range_m)
+        empty = np.zeros((*pair_shape[:-1], 0, 3))
+        pot = Potential(
+            u=values.u,
+            u_raw=values.u_raw,
+            dominant=values.dominant,
+            grad=empty,
+            normal=empty,
+            active=values.u > 0.0,
+        )
+    else:
+        pot = potential(pp, params, vel, eta_scale, u_max_mps2, visible, range_m)
     avoiding = pot.active & traffic.cooperative[..., :, None]
     if params.ignore_diverging:
         # Diverging beyond rounding: q > guard * d * |D w| (a tangent pair at closest
@@ -165,7 +181,7 @@ def avoidance(
         force = pair_force.sum(axis=-2)  # over the intruders j of each own aircraft i
     else:
         pair_force, mode, normal, grad = _avoiding_pairs_only(
-            traffic, params, u_max_mps2, range_m, lay, visible, avoiding, fade, pair_shape
+            traffic, params, u_max_mps2, lay, pp, values, eta_scale, avoiding, fade, pair_shape
         )
         force = pair_force.sum(axis=-2)  # the same sums as without compaction
         pot = replace(pot, normal=normal, grad=grad)
@@ -182,9 +198,10 @@ def _avoiding_pairs_only(
     traffic: Traffic,
     params: LogicParams,
     u_max_mps2: F64,
-    range_m: F64 | None,
     lay: Layout,
-    visible: B,
+    pp: PairParameters,
+    values: PotentialValues,
+    eta_scale: F64,
     avoiding: B,
     fade: F64 | None,
     pair_shape: tuple[int, ...],
@@ -198,57 +215,89 @@ def _avoiding_pairs_only(
     real aircraft appended after the rows (which have no slot in use). Every number of a
     pair is computed from the two aircraft alone, as in the layout, so the values are
     the same, without the padding of the slots (the layout's K is the largest count of
-    neighbours, often several times the mean)."""
+    neighbours, often several times the mean): the pair parameters and the potentials'
+    values (``pp``, ``values``, of the whole layout) are read at the avoiding pairs, the
+    gradients and directions computed there. The appended rows' pair values are copies
+    of the first avoiding pair's (finite; no slot of theirs is in use, their results are
+    dropped)."""
     assert lay.index is not None
     k = pair_shape[-1]
     n_all = int(np.prod(pair_shape[:-1], dtype=np.int64))  # aircraft of the batch
-    owner, slot = np.nonzero(avoiding.reshape(n_all, k))
-    intruder = lay.index.reshape(n_all, k)[owner, slot]
+    (flat_pair,) = np.nonzero(avoiding.reshape(-1))
+    owner = flat_pair // k
+    intruder = lay.index.reshape(-1)[flat_pair]
     n_rows = len(owner)
     rows = n_rows + n_all
     own = np.concatenate([owner, np.arange(n_all)])
+    sel = np.concatenate([flat_pair, np.zeros(n_all, dtype=np.int64)])
 
     def per_row(a: NDArray[G]) -> NDArray[G]:
         flat = np.broadcast_to(a, pair_shape[:-1] + a.shape[len(pair_shape) - 1 :])
         flat = flat.reshape(n_all, *a.shape[len(pair_shape) - 1 :])
         return flat[own][:, None]  # (rows, 1, ...)
 
-    def per_pair(x: NDArray[G], fill: float | bool) -> NDArray[G]:
-        out = np.full((rows, 1, 1), fill, dtype=x.dtype)
-        out[:n_rows, 0, 0] = np.broadcast_to(x, pair_shape).reshape(n_all, k)[owner, slot]
-        return out
+    def at_rows(x: NDArray[G]) -> NDArray[G]:
+        """Pair array ``x`` (pair_shape, ...) at the rows' pairs: (rows, 1, 1, ...)."""
+        extra = x.shape[len(pair_shape) :]
+        return x.reshape(n_all * k, *extra)[sel].reshape(rows, 1, 1, *extra)
 
     index = np.arange(rows, dtype=np.int64)
     index[:n_rows] = n_rows + intruder
     in_use = np.zeros(rows, dtype=bool)
     in_use[:n_rows] = True
     rows_lay = Layout(1, index=index[:, None, None], valid=in_use[:, None, None])
+    vel_rows = per_row(traffic.vel_mps)
     t_rows = Traffic(
         pos_m=per_row(traffic.pos_m),
-        vel_mps=per_row(traffic.vel_mps),
+        vel_mps=vel_rows,
         acc_mps2=per_row(traffic.acc_mps2),
         cooperative=per_row(traffic.cooperative),
         address=per_row(traffic.address),
         plan_vel_mps=None if traffic.plan_vel_mps is None else per_row(traffic.plan_vel_mps),
     )
-    if range_m is None:
-        range_rows: F64 | None = None
-    else:
-        runs = np.broadcast_to(np.asarray(range_m, dtype=float), pair_shape[:-2])
-        range_rows = np.repeat(runs.reshape(-1), pair_shape[-2])[own]
-    u_rows = per_row(u_max_mps2)
-    pp_r = pair_parameters(t_rows.pos_m, t_rows.vel_mps, params, rows_lay)
-    eta_r = np.where(rows_lay.oth(t_rows.cooperative), 1.0, params.passive_factor)
-    vis_r = per_pair(visible, False)
-    pot_r = potential(pp_r, params, t_rows.vel_mps, eta_r, u_rows, vis_r, range_rows)
-    fade_r = None if fade is None else per_pair(fade, 0.0)
+    pp_r = PairParameters(
+        r=at_rows(pp.r),
+        w=at_rows(pp.w),
+        dr=at_rows(pp.dr),
+        d2=at_rows(pp.d2),
+        d=at_rows(pp.d),
+        q=at_rows(pp.q),
+        p_own=at_rows(pp.p_own),
+        p_oth=at_rows(pp.p_oth),
+        tau=at_rows(pp.tau),
+        s=at_rows(pp.s),
+        s_own_active=at_rows(pp.s_own_active),
+        offdiag=rows_lay.offdiag,
+        layout=rows_lay,
+        vel_oth=at_rows(pp.vel_oth),
+    )
+    v_r = PotentialValues(
+        p_all=at_rows(values.p_all),
+        x=at_rows(values.x),
+        terms=at_rows(values.terms),
+        dominant=at_rows(values.dominant),
+        u_raw=at_rows(values.u_raw),
+        u=at_rows(values.u),
+    )
+    eta_r = at_rows(eta_scale)
+    with np.errstate(all="ignore"):
+        grad_r, normal_r = potential_gradients(pp_r, params, vel_rows, eta_r, v_r)
+    pot_r = Potential(
+        u=v_r.u,
+        u_raw=v_r.u_raw,
+        dominant=v_r.dominant,
+        grad=grad_r,
+        normal=normal_r,
+        active=v_r.u > 0.0,
+    )
+    fade_r = None if fade is None else at_rows(np.broadcast_to(fade, pair_shape))
     force_r, mode_r = _pair_forces(
         pp_r,
         pot_r,
         rows_lay,
         t_rows,
         params,
-        u_rows,
+        per_row(u_max_mps2),
         rows_lay.offdiag,
         fade_r,
         (rows, 1, 1),
@@ -256,8 +305,8 @@ def _avoiding_pairs_only(
 
     def put(values: NDArray[G], fill: float | int, dtype: type) -> NDArray[G]:
         extra = values.shape[3:]
-        out = np.full((n_all, k, *extra), fill, dtype=dtype)
-        out[owner, slot] = values[:n_rows, 0, 0]
+        out = np.full((n_all * k, *extra), fill, dtype=dtype)
+        out[flat_pair] = values[:n_rows, 0, 0]
         return out.reshape(*pair_shape, *extra)
 
     return (
