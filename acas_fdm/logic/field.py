@@ -58,6 +58,8 @@ class PairParameters:
     offdiag: B  # (N, N) off the diagonal, or (..., N, K) the slots in use (and tracked)
     layout: Layout
     vel_oth: F64  # (..., N, K, 3) (or a broadcast view) the intruder's velocity as seen by i
+    # (..., N, K) w^T D w, where computed with the pairs (None: computed where needed)
+    wdw: F64 | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -72,8 +74,44 @@ class Perceived:
     valid: B
 
 
+# The constant vectors of each parameter set, computed once (read-only): keyed by the
+# object (held, so that its id is not reused), a few sets at a time.
+_CONSTANTS: dict[int, tuple[LogicParams, F64, F64, F64]] = {}
+
+
+def _readonly(values: list[float]) -> F64:
+    out = np.array(values, dtype=float)
+    out.flags.writeable = False
+    return out
+
+
+def _constants(params: LogicParams) -> tuple[LogicParams, F64, F64, F64]:
+    """(params, diag(D), p0, eta) of ``params``, each (3,) over (tau, s, d) or (x, y, z)."""
+    hit = _CONSTANTS.get(id(params))
+    if hit is not None and hit[0] is params:
+        return hit
+    if len(_CONSTANTS) >= 16:
+        _CONSTANTS.clear()
+    hit = (
+        params,
+        _readonly([1.0, 1.0, params.rho**2]),
+        _readonly([params.tau0_s, params.s0_s, params.h0_m]),
+        _readonly([params.eta_tau_mps2, params.eta_s_mps2, params.eta_d_mps2]),
+    )
+    _CONSTANTS[id(params)] = hit
+    return hit
+
+
 def scale_vector(params: LogicParams) -> F64:
-    return np.array([1.0, 1.0, params.rho**2])
+    """diag(D) = (1, 1, rho^2) (read-only, shared)."""
+    return _constants(params)[1]
+
+
+def w_dw(pp: PairParameters, params: LogicParams) -> F64:
+    """(..., N, K) w^T D w of every pair (``pp.wdw`` if it was computed with them)."""
+    if pp.wdw is not None:
+        return pp.wdw
+    return np.einsum("...ijk,...ijk->...ij", pp.w * scale_vector(params), pp.w)
 
 
 def pair_parameters(
@@ -104,10 +142,11 @@ def pair_parameters(
     d = np.sqrt(d2)
     q = np.einsum("...ijk,...ijk->...ij", dr, w)
     p_own = np.einsum("...ijk,...ik->...ij", dr, vel_mps)
-    if perceived is None:
+    if perceived is None and lay.dense:
         p_oth = lay.dot_oth(dr, vel_mps)
-    else:
+    else:  # (sparse: ``vel_oth`` is the layout's ``oth3(vel_mps)``, as ``dot_oth`` reads it)
         p_oth = np.einsum("...ijk,...ijk->...ij", dr, vel_oth)
+    wdw = np.einsum("...ijk,...ijk->...ij", w * dvec, w)
     with np.errstate(all="ignore"):
         tau = np.where((q < 0.0) & offdiag, -d2 / q, np.inf)
         s_own = np.where((p_own > 0.0) & offdiag, d2 / p_own, np.inf)
@@ -129,16 +168,18 @@ def pair_parameters(
         offdiag=offdiag,
         layout=lay,
         vel_oth=vel_oth,
+        wdw=wdw,
     )
 
 
 def minima(params: LogicParams) -> F64:
     """p0 of (tau, s, d): the protection volume."""
-    return np.array([params.tau0_s, params.s0_s, params.h0_m])
+    return _constants(params)[2]
 
 
 def etas(params: LogicParams) -> F64:
-    return np.array([params.eta_tau_mps2, params.eta_s_mps2, params.eta_d_mps2])
+    """eta of (tau, s, d) (read-only, shared)."""
+    return _constants(params)[3]
 
 
 def stacked(pp: PairParameters) -> F64:
@@ -234,7 +275,7 @@ def _gradients(pp: PairParameters, params: LogicParams, vel_mps: F64) -> tuple[F
     dr = pp.dr
     d2 = pp.d2[..., None]
     dw = pp.w * dvec
-    wnorm = np.sqrt(np.einsum("...ijk,...ijk->...ij", dw, pp.w))
+    wnorm = np.sqrt(w_dw(pp, params))
     guard = params.grad_guard * pp.d * wnorm
     q = np.where(np.abs(pp.q) < guard, -guard, pp.q)
     q = np.where(q == 0.0, -1.0, q)[..., None]
@@ -337,23 +378,35 @@ def potential_gradients(
     v: PotentialValues,
 ) -> tuple[F64, F64]:
     """The gradient of the dominating potential and the (blended) unit normal, from the
-    values ``v`` of the same pairs; floating-point errors ignored by the caller."""
+    values ``v`` of the same pairs; floating-point errors ignored by the caller.
+
+    The three terms' gradients are stacked (..., 3, 3) and their unit normals computed
+    at once (each the same numbers as one term's alone); where the dominating term's
+    gradient is not finite, the distance term's is used."""
     p0_all, eta_p = minima(params), etas(params)
     dom = v.dominant
     is_tau, is_s = (dom == TAU)[..., None], (dom == S)[..., None]
-    g_tau, g_s, g_d = _gradients(pp, params, vel_mps)
-    g_p = np.where(is_tau, g_tau, np.where(is_s, g_s, g_d))
+    grads = np.stack(_gradients(pp, params, vel_mps), axis=-2)  # (..., term, xyz)
+    ok = np.asarray(np.isfinite(grads).all(axis=-1))  # (..., term)
+    units = _unit_normal(grads)
+    # The dominating term's rows of (..., 3, 3) arrays, read by flat index.
+    at = np.arange(0, 3 * dom.size, 3, dtype=np.int64) + dom.reshape(-1)
+
+    def dominating(a: F64) -> F64:
+        return a.reshape(-1, 3)[at].reshape(*dom.shape, 3)
+
     # Where a guarded denominator still overflowed, fall back on the distance gradient.
-    g_p = np.where(np.isfinite(g_p).all(axis=-1, keepdims=True), g_p, g_d)
+    ok_p = ok.reshape(-1)[at].reshape(*dom.shape, 1)
+    g_p = np.where(ok_p, dominating(grads), grads[..., DIST, :])
     # dU/dp < 0 everywhere in the reaction volume: grad U points along -grad p.
     p = _pick(is_tau, is_s, v.p_all)
     p0 = p0_all[dom]
     eta = eta_p[dom] * eta_scale
     du_dp = np.where(p > p0, -eta * p0 / (p - p0) ** 2, np.nan)
     grad = du_dp[..., None] * g_p
-    normal = _unit_normal(g_p)
+    normal = np.where(ok_p, dominating(units), units[..., DIST, :])
     if params.normal_blend > 0.0:
-        normal = _blended_normal(normal, v.terms, v.x, (g_tau, g_s, g_d), params.normal_blend)
+        normal = _blended_normal(normal, v.terms, v.x, units, ok, params.normal_blend)
     return grad, normal
 
 
@@ -364,12 +417,11 @@ def _unit_normal(g: F64) -> F64:
     return np.where(norm > 0.0, -g / np.where(norm > 0.0, norm, 1.0), 0.0)
 
 
-def _blended_normal(
-    normal: F64, terms: F64, x: F64, grads: tuple[F64, F64, F64], blend: float
-) -> F64:
-    """The normal as a weighted mean of the terms' unit normals, each weighted by how
-    close it is to dominating: 1 for the dominating term, falling linearly to 0 at a
-    relative gap of ``blend`` (in U outside the protection volume, in p / p0 inside it).
+def _blended_normal(normal: F64, terms: F64, x: F64, units: F64, ok: B, blend: float) -> F64:
+    """The normal as a weighted mean of the terms' unit normals (``units`` (..., 3, 3),
+    used where their gradient is finite: ``ok`` (..., 3)), each weighted by how close it
+    is to dominating: 1 for the dominating term, falling linearly to 0 at a relative gap
+    of ``blend`` (in U outside the protection volume, in p / p0 inside it).
 
     U = max(U^tau, U^s, U^d) has a kink where two terms cross: the dominating term's
     gradient, alone, jumps there (a sign decided at a threshold, and chatter in flight);
@@ -383,11 +435,9 @@ def _blended_normal(
         w_out = np.where(u_top > 0.0, 1.0 - (u_top - terms) / (blend * u_top), 0.0)
     w = np.clip(np.where(inside, w_in, w_out), 0.0, 1.0)
     w = np.where(np.isfinite(w), w, 0.0)
-    total = np.zeros_like(normal)
-    for k in (TAU, S, DIST):
-        g = grads[k]
-        ok = np.isfinite(g).all(axis=-1, keepdims=True)
-        total = total + w[..., k : k + 1] * np.where(ok, _unit_normal(np.where(ok, g, 0.0)), 0.0)
+    part = w[..., None] * np.where(ok[..., None], units, 0.0)  # (..., term, xyz)
+    # Summed term by term from 0, as one term's share after another.
+    total = 0.0 + part[..., TAU, :] + part[..., S, :] + part[..., DIST, :]
     tx, ty, tz = total[..., 0], total[..., 1], total[..., 2]
     norm = np.sqrt(tx * tx + ty * ty + tz * tz)[..., None]
     # Opposed normals cancelling (or no weight at all): keep the dominating one.

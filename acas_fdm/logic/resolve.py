@@ -4,6 +4,7 @@ force with the avoidance of a baseline (``mvp``, ``vo``: logic/mvp.py, logic/vo.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -25,7 +26,7 @@ from acas_fdm.logic.field import (
     potential_gradients,
     potential_terms,
     potential_values,
-    scale_vector,
+    w_dw,
 )
 from acas_fdm.logic.pairs import G, Layout, dense
 from acas_fdm.logic.params import FleeBy, LevelOff, LogicParams, Resolver, Saturation
@@ -155,7 +156,7 @@ def avoidance(
     if params.ignore_diverging:
         # Diverging beyond rounding: q > guard * d * |D w| (a tangent pair at closest
         # approach, q ~ 0, is still avoided).
-        dw = np.sqrt(np.einsum("...ijk,...ijk->...ij", pp.w * scale_vector(params), pp.w))
+        dw = np.sqrt(w_dw(pp, params))
         avoiding &= pp.q <= params.grad_guard * pp.d * dw
     levels = intent_levels(traffic, pp) if params.use_intent else None
     fade = release(pp, pp, pot.u_raw, visible, params, levels)
@@ -210,9 +211,10 @@ def _avoiding_pairs_only(
     computed at those pairs only and put back in their slots (0 and ``MODE_NONE``
     elsewhere).
 
-    The avoiding pairs become a batch of one-aircraft "runs" with one slot each: row p
-    is a copy of its own aircraft, its slot points at a copy of its intruder among the
-    real aircraft appended after the rows (which have no slot in use). Every number of a
+    The avoiding pairs become the "aircraft" of one run with one slot each (their rows;
+    a run, not a batch of one-aircraft runs: arrays of fewer axes are faster): row p is
+    a copy of its own aircraft, its slot points at a copy of its intruder among the real
+    aircraft appended after the rows (which have no slot in use). Every number of a
     pair is computed from the two aircraft alone, as in the layout, so the values are
     the same, without the padding of the slots (the layout's K is the largest count of
     neighbours, often several times the mean): the pair parameters and the potentials'
@@ -222,7 +224,7 @@ def _avoiding_pairs_only(
     dropped)."""
     assert lay.index is not None
     k = pair_shape[-1]
-    n_all = int(np.prod(pair_shape[:-1], dtype=np.int64))  # aircraft of the batch
+    n_all = math.prod(pair_shape[:-1])  # aircraft of the batch
     (flat_pair,) = np.nonzero(avoiding.reshape(-1))
     owner = flat_pair // k
     intruder = lay.index.reshape(-1)[flat_pair]
@@ -232,20 +234,21 @@ def _avoiding_pairs_only(
     sel = np.concatenate([flat_pair, np.zeros(n_all, dtype=np.int64)])
 
     def per_row(a: NDArray[G]) -> NDArray[G]:
-        flat = np.broadcast_to(a, pair_shape[:-1] + a.shape[len(pair_shape) - 1 :])
-        flat = flat.reshape(n_all, *a.shape[len(pair_shape) - 1 :])
-        return flat[own][:, None]  # (rows, 1, ...)
+        extra = a.shape[len(pair_shape) - 1 :]
+        if a.shape[: len(pair_shape) - 1] != pair_shape[:-1]:
+            a = np.broadcast_to(a, pair_shape[:-1] + extra)
+        return a.reshape(n_all, *extra)[own]  # (rows, ...)
 
     def at_rows(x: NDArray[G]) -> NDArray[G]:
-        """Pair array ``x`` (pair_shape, ...) at the rows' pairs: (rows, 1, 1, ...)."""
+        """Pair array ``x`` (pair_shape, ...) at the rows' pairs: (rows, 1, ...)."""
         extra = x.shape[len(pair_shape) :]
-        return x.reshape(n_all * k, *extra)[sel].reshape(rows, 1, 1, *extra)
+        return x.reshape(n_all * k, *extra)[sel].reshape(rows, 1, *extra)
 
     index = np.arange(rows, dtype=np.int64)
     index[:n_rows] = n_rows + intruder
     in_use = np.zeros(rows, dtype=bool)
     in_use[:n_rows] = True
-    rows_lay = Layout(1, index=index[:, None, None], valid=in_use[:, None, None])
+    rows_lay = Layout(rows, index=index[:, None], valid=in_use[:, None])
     vel_rows = per_row(traffic.vel_mps)
     t_rows = Traffic(
         pos_m=per_row(traffic.pos_m),
@@ -270,6 +273,7 @@ def _avoiding_pairs_only(
         offdiag=rows_lay.offdiag,
         layout=rows_lay,
         vel_oth=at_rows(pp.vel_oth),
+        wdw=None if pp.wdw is None else at_rows(pp.wdw),
     )
     v_r = PotentialValues(
         p_all=at_rows(values.p_all),
@@ -300,13 +304,13 @@ def _avoiding_pairs_only(
         per_row(u_max_mps2),
         rows_lay.offdiag,
         fade_r,
-        (rows, 1, 1),
+        (rows, 1),
     )
 
     def put(values: NDArray[G], fill: float | int, dtype: type) -> NDArray[G]:
-        extra = values.shape[3:]
+        extra = values.shape[2:]
         out = np.full((n_all * k, *extra), fill, dtype=dtype)
-        out[flat_pair] = values[:n_rows, 0, 0]
+        out[flat_pair] = values[:n_rows, 0]
         return out.reshape(*pair_shape, *extra)
 
     return (
@@ -457,8 +461,7 @@ def predicted_miss2(pp: PairParameters, params: LogicParams, levels: Levels | No
     levels off at its target altitude and level after (three pieces, each a quadratic in
     t, minimised in closed form). Symmetric in (i, j), bit for bit, with the truth."""
     if levels is None:
-        dw = pp.w * scale_vector(params)
-        wdw = np.einsum("...ijk,...ijk->...ij", dw, pp.w)
+        wdw = w_dw(pp, params)
         closing = (pp.q < 0.0) & (wdw > 0.0)
         with np.errstate(divide="ignore", invalid="ignore"):
             return np.where(closing, pp.d2 - pp.q * pp.q / np.where(closing, wdw, 1.0), pp.d2)
@@ -869,4 +872,5 @@ def _level_pairs(pp: PairParameters, vel_mps: F64) -> PairParameters:
         tau=tau,
         s=np.minimum(s_own, s_oth),
         s_own_active=s_own <= s_oth,
+        wdw=None,  # that of the level velocities, if asked for
     )
