@@ -393,7 +393,7 @@ def potential_gradients(
     at = np.arange(0, 3 * dom.size, 3, dtype=np.int64) + dom.reshape(-1)
 
     def dominating(a: F64) -> F64:
-        return a.reshape(-1, 3)[at].reshape(*dom.shape, 3)
+        return np.take(a.reshape(-1, 3), at, axis=0).reshape(*dom.shape, 3)
 
     # Where a guarded denominator still overflowed, fall back on the distance gradient.
     ok_p = ok.reshape(-1)[at].reshape(*dom.shape, 1)

@@ -69,13 +69,13 @@ class Layout:
         """Per-aircraft ``a`` (..., N) as each slot's intruder's: (..., 1, N) or (..., N, K)."""
         if self.index is None:
             return a[..., None, :]
-        return np.ascontiguousarray(a).reshape(-1)[self.index]
+        return np.take(a, self.index)  # (``take`` reads the flattened array: faster than [])
 
     def oth3(self, a: F64) -> F64:
         """Per-aircraft vectors ``a`` (..., N, 3) as each slot's intruder's."""
         if self.index is None:
             return a[..., None, :, :]
-        return np.ascontiguousarray(a).reshape(-1, a.shape[-1])[self.index]
+        return np.take(a.reshape(-1, a.shape[-1]), self.index, axis=0)
 
     def dot_oth(self, pair: F64, a: F64) -> F64:
         """``pair[i, k] . a[intruder of slot k]``: (..., N, K) from pair vectors (..., N, K, 3)
@@ -90,7 +90,7 @@ class Layout:
             return x.swapaxes(-1, -2)
         if self.reverse is None:
             raise ValueError("a compacted layout has no reverse pairs")
-        return np.ascontiguousarray(x).reshape(-1)[self.reverse]
+        return np.take(x, self.reverse)
 
 
 def dense(n: int) -> Layout:
