@@ -17,10 +17,13 @@ from acas_fdm.logic.attractive import (
     desired_vertical_speed,
 )
 from acas_fdm.logic.field import (
+    DIST,
+    TAU,
     PairParameters,
     Perceived,
     Potential,
     PotentialValues,
+    S,
     pair_parameters,
     potential,
     potential_gradients,
@@ -237,12 +240,12 @@ def _avoiding_pairs_only(
         extra = a.shape[len(pair_shape) - 1 :]
         if a.shape[: len(pair_shape) - 1] != pair_shape[:-1]:
             a = np.broadcast_to(a, pair_shape[:-1] + extra)
-        return a.reshape(n_all, *extra)[own]  # (rows, ...)
+        return np.take(a.reshape(n_all, *extra), own, axis=0)  # (rows, ...)
 
     def at_rows(x: NDArray[G]) -> NDArray[G]:
         """Pair array ``x`` (pair_shape, ...) at the rows' pairs: (rows, 1, ...)."""
         extra = x.shape[len(pair_shape) :]
-        return x.reshape(n_all * k, *extra)[sel].reshape(rows, 1, *extra)
+        return np.take(x.reshape(n_all * k, *extra), sel, axis=0).reshape(rows, 1, *extra)
 
     index = np.arange(rows, dtype=np.int64)
     index[:n_rows] = n_rows + intruder
@@ -765,7 +768,9 @@ def vertical_split(
     # U (saturated) in level flight: the largest term (+inf inside the protection volume)
     # capped at the limit, as in ``potential``, without the gradients.
     terms = potential_terms(pp, params, eta_scale, range_m)
-    u_top = np.where(avo.visible, terms.max(axis=-1), 0.0)
+    # (The largest term, as ``terms.max(axis=-1)`` gives it, in fewer calls.)
+    top = np.maximum(np.maximum(terms[..., TAU], terms[..., S]), terms[..., DIST])
+    u_top = np.where(avo.visible, top, 0.0)
     u_level = np.minimum(u_top, u_max_mps2[..., :, None])
     rx, ry = pp.r[..., 0], pp.r[..., 1]
     h2 = rx * rx + ry * ry
@@ -848,29 +853,33 @@ def _passive_cpa_senses(traffic: Traffic, avo: Avoidance, params: LogicParams, n
 
 def _level_pairs(pp: PairParameters, vel_mps: F64) -> PairParameters:
     """``pair_parameters`` of the same positions with every vertical speed zeroed, reusing
-    what does not depend on the velocities (r, D r, d)."""
-    vh = vel_mps.copy()
-    vh[..., 2] = 0.0
-    vh_oth = pp.vel_oth.copy()
-    vh_oth[..., 2] = 0.0
-    w = vh_oth - vh[..., :, None, :]
+    what does not depend on the velocities (r, D r, d) and the horizontal parts of the
+    relative velocities (the same numbers)."""
+    w = pp.w.copy()
+    w[..., 2] = 0.0
     rx, ry = pp.r[..., 0], pp.r[..., 1]
     q = rx * w[..., 0] + ry * w[..., 1]  # r^T D w with w_z = 0
-    p_own = rx * vh[..., :, None, 0] + ry * vh[..., :, None, 1]
-    p_oth = rx * vh_oth[..., 0] + ry * vh_oth[..., 1]
+    p_own = rx * vel_mps[..., :, None, 0] + ry * vel_mps[..., :, None, 1]
+    p_oth = rx * pp.vel_oth[..., 0] + ry * pp.vel_oth[..., 1]
     offdiag = pp.offdiag
     with np.errstate(all="ignore"):
         tau = np.where((q < 0.0) & offdiag, -pp.d2 / q, np.inf)
         s_own = np.where((p_own > 0.0) & offdiag, pp.d2 / p_own, np.inf)
         s_oth = np.where((p_oth < 0.0) & offdiag, -pp.d2 / p_oth, np.inf)
-    return replace(
-        pp,
+    return PairParameters(
+        r=pp.r,
         w=w,
+        dr=pp.dr,
+        d2=pp.d2,
+        d=pp.d,
         q=q,
         p_own=p_own,
         p_oth=p_oth,
         tau=tau,
         s=np.minimum(s_own, s_oth),
         s_own_active=s_own <= s_oth,
+        offdiag=offdiag,
+        layout=pp.layout,
+        vel_oth=pp.vel_oth,
         wdw=None,  # that of the level velocities, if asked for
     )

@@ -56,8 +56,18 @@ class Directions:
     level_speed_mps: F64
 
 
+def _readonly(values: list[float]) -> F64:
+    out = np.array(values)
+    out.flags.writeable = False
+    return out
+
+
+_EX, _EZ = _readonly([1.0, 0.0, 0.0]), _readonly([0.0, 0.0, 1.0])
+
+
 def _sign(x: F64) -> F64:
-    return np.sign(x).astype(float)
+    out = np.sign(x)
+    return out if out.dtype == np.float64 else out.astype(float)
 
 
 def _norm(v: F64) -> F64:
@@ -113,7 +123,7 @@ def sliding_directions(
     (``LogicParams.passive_miss_by_plan``)."""
     lay = dense(vel_mps.shape[-2]) if layout is None else layout
     pair_shape = normal.shape[:-1]  # (..., N, K)
-    ez = np.array([0.0, 0.0, 1.0])
+    ez = _EZ
     # Own (N, 1) and intruder (1, N) or (N, K) operands broadcast against the pair arrays.
     coop = lay.oth(cooperative)
     own_lower = address[..., :, None] < lay.oth(address)
@@ -125,7 +135,7 @@ def sliding_directions(
     # Degenerate gradient (vertical): any horizontal direction is tangent.
     fallback = np.where(
         coop[..., None],
-        np.where(own_lower[..., None], 1.0, -1.0) * np.array([1.0, 0.0, 0.0]),
+        np.where(own_lower[..., None], 1.0, -1.0) * _EX,
         right[..., :, None, :],
     )
     l_hat = np.where((l_norm > 1e-9)[..., None], l_hat, fallback)
@@ -133,8 +143,10 @@ def sliding_directions(
     sv = signing_vectors(vel_mps, acc_mps2, params)
     sv_h = sv.copy()
     sv_h[..., 2] = 0.0
+    # The intruders' velocities, read once (the truth: through the layout).
+    v_oth = lay.oth3(vel_mps) if vel_oth is None else vel_oth
     if vel_oth is None or acc_oth is None:
-        sv_oth = lay.oth3(sv)
+        sv_oth = v_oth if sv is vel_mps else lay.oth3(sv)
     else:
         sv_oth = signing_vectors(vel_oth, acc_oth, params)
     sv_oth_h = sv_oth.copy()
@@ -154,8 +166,9 @@ def sliding_directions(
     track = np.stack([-right[..., 1], right[..., 0], right[..., 2]], axis=-1)
     rule_dir = right + TIE_AHEAD * track
     rules_of_air = _sign(np.einsum("...ijk,...ik->...ij", l_hat, rule_dir))
+    coop_tie: F64 | float
     if params.tie_break is TieBreak.LOS_RIGHT:
-        coop_tie = np.ones(pair_shape)
+        coop_tie = 1.0
     else:
         # The lower address follows the rules of the air, the other mirrors it.
         own_rule = np.einsum("...ijk,...ik->...ij", l_hat, right)
@@ -163,7 +176,14 @@ def sliding_directions(
         coop_tie = _sign(np.where(own_lower, own_rule, oth_rule))
     tie_sign = np.where(coop, coop_tie, rules_of_air)
     tie_sign = np.where(tie_sign == 0.0, 1.0, tie_sign)
-    h_sign = np.where(tie, tie_sign, _sign(proj))
+    by_miss: B | bool = params.sign_by is SignBy.MISS
+    by_los = params.sign_by in (SignBy.LOS_RIGHT, SignBy.LOS_SIDE)
+    if by_miss or (params.passive_by_miss and by_los):
+        # Every pair is signed below (by the line of sight or by the miss): no sign from
+        # the projection (the tie-break's array stands in, overwritten everywhere).
+        h_sign = tie_sign
+    else:
+        h_sign = np.where(tie, tie_sign, _sign(proj))
     if params.sign_by is SignBy.LOS_RIGHT:
         h_sign = np.where(coop, 1.0, h_sign)
     elif params.sign_by is SignBy.LOS_SIDE:
@@ -171,7 +191,6 @@ def sliding_directions(
         side = _sign(l_hat[..., 0] * r[..., 1] - l_hat[..., 1] * r[..., 0])
         h_sign = np.where(coop, np.where(side == 0.0, 1.0, side), h_sign)
     if params.sign_by is SignBy.MISS or params.passive_by_miss:
-        v_oth = lay.oth3(vel_mps) if vel_oth is None else vel_oth
         w = v_oth - vel_mps[..., :, None, :]
         if plan_vel_mps is not None:
             # Against a passive intruder: the miss of the own plan, not of the manoeuvre.
@@ -194,7 +213,7 @@ def sliding_directions(
     # Within a metre of the other's level counts as towards it (crossing through it),
     # so that rounding of the altitudes never flips the rule.
     level = np.abs(dz) <= 1.0
-    vz_oth = lay.oth(vz) if vel_oth is None else vel_oth[..., 2]
+    vz_oth = v_oth[..., 2]  # (the layout's ``oth(vz)`` with the truth)
     vz_own = vz[..., :, None]
     toward_own = ((vz_own * dz > 0.0) | level) & (np.abs(vz_own) > thr)
     toward_oth = ((vz_oth * (-dz) > 0.0) | level) & (np.abs(vz_oth) > thr)
@@ -203,11 +222,11 @@ def sliding_directions(
     szv_oth = sv_oth[..., 2]
     s_oth = _sign(szv_oth)
     s_rel = _sign(szv[..., :, None] - szv_oth)
+    pez_norm: F64 | None = None
+    pez_hat: F64 = ez  # LevelOff.VERTICAL: e_z itself (norm 1)
     if params.level_off is LevelOff.TANGENT:
         pez = ez - normal[..., 2:3] * normal
         pez_hat, pez_norm = _unit(pez)
-    else:
-        pez_hat, pez_norm = np.broadcast_to(ez, (*pair_shape, 3)), np.ones(pair_shape)
     # Force = -sigma * P e_z (level off) for own; +sigma_oth * P e_z if the other levels off.
     v_coef = np.where(
         coop,
@@ -218,7 +237,9 @@ def sliding_directions(
         ),
         np.where(toward_own, -s_own, 0.0),
     )
-    vertical_ok = (v_coef != 0.0) & (pez_norm > 1e-6)
+    vertical_ok = v_coef != 0.0
+    if pez_norm is not None:
+        vertical_ok &= pez_norm > 1e-6
     vertical = v_coef[..., None] * pez_hat
 
     avz = np.abs(vz)
