@@ -761,8 +761,29 @@ def vertical_split(
     on every cycle). Each pair's share is the same for (i, j) and (j, i) and its sense
     is odd, so two aircraft alone split in mirror image."""
     lay = avo.pairs.layout
-    pp = _level_pairs(avo.pairs, traffic.vel_mps)
     coop_oth = lay.oth(traffic.cooperative)
+    r = avo.pairs.r
+    rx, ry = r[..., 0], r[..., 1]
+    h2 = rx * rx + ry * ry
+    # Horizontal range rate times the range (same for (i, j) and (j, i); the same in level
+    # flight).
+    rdot_h = rx * avo.pairs.w[..., 0] + ry * avo.pairs.w[..., 1]
+    # Every condition of a split but its potential's.
+    candidate = (
+        (avo.mode != MODE_LEVEL_OFF)
+        # Near horizontally (a head-on pair that the sliding forces part by more than
+        # this never splits) and not parting fast (a pair that has passed).
+        & (h2 < params.vertical_split_near_m**2)
+        & (rdot_h < params.vertical_split_diverging_mps * np.sqrt(h2))
+        & (coop_oth | params.vertical_split_passive)
+        & traffic.cooperative[..., :, None]
+        & (np.abs(r[..., 2]) < params.vertical_split_band_m)
+    )
+    if not candidate.any():
+        # No pair can weigh: nobody splits (and no sense is computed).
+        shape = traffic.pos_m.shape[:-1]
+        return np.zeros(shape), np.zeros(shape, dtype=bool)
+    pp = _level_pairs(avo.pairs, traffic.vel_mps)
     eta_scale = np.where(coop_oth, 1.0, params.passive_factor)
     eta_scale = np.broadcast_to(eta_scale, (*traffic.pos_m.shape[:-1], lay.k))
     # U (saturated) in level flight: the largest term (+inf inside the protection volume)
@@ -772,21 +793,7 @@ def vertical_split(
     top = np.maximum(np.maximum(terms[..., TAU], terms[..., S]), terms[..., DIST])
     u_top = np.where(avo.visible, top, 0.0)
     u_level = np.minimum(u_top, u_max_mps2[..., :, None])
-    rx, ry = pp.r[..., 0], pp.r[..., 1]
-    h2 = rx * rx + ry * ry
-    # Horizontal range rate times the range (same for (i, j) and (j, i)).
-    rdot_h = rx * pp.w[..., 0] + ry * pp.w[..., 1]
-    applies = (
-        (avo.mode != MODE_LEVEL_OFF)
-        # Near horizontally (a head-on pair that the sliding forces part by more than
-        # this never splits) and not parting fast (a pair that has passed).
-        & (h2 < params.vertical_split_near_m**2)
-        & (rdot_h < params.vertical_split_diverging_mps * np.sqrt(h2))
-        & (coop_oth | params.vertical_split_passive)
-        & traffic.cooperative[..., :, None]
-        & (np.abs(pp.r[..., 2]) < params.vertical_split_band_m)
-        & (u_level >= params.vertical_split_level * u_max_mps2[..., :, None])
-    )
+    applies = candidate & (u_level >= params.vertical_split_level * u_max_mps2[..., :, None])
     weight = np.where(applies, u_level, 0.0)
     # The release in level flight too, its crowds (who else threatens) included.
     fade = release(pp, pp, u_top, avo.visible, params)
