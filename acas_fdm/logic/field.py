@@ -201,32 +201,40 @@ def pair_ratio(params: LogicParams, range_m: F64 | None) -> float | F64:
     return np.asarray(params.ratio_at(range_m), dtype=float)[..., None, None]
 
 
+def planes(pp: PairParameters) -> F64:
+    """(3, ..., N, K) array of (tau, s, d): each parameter a contiguous plane (the
+    elementwise maths of the three terms runs over whole planes, not over rows of 3)."""
+    return np.stack([pp.tau, pp.s, pp.d])
+
+
+def _per_plane(v: F64, ndim: int) -> F64:
+    """(3,) values as (3, 1, ..., 1), to broadcast over (3, ...) planes of ``ndim`` axes."""
+    return v.reshape(3, *([1] * ndim))
+
+
 def potential_terms(
     pp: PairParameters, params: LogicParams, eta_scale: F64, range_m: F64 | None = None
 ) -> F64:
     """(N, N, 3) unsaturated potentials U^tau, U^s, U^d; +inf inside the protection
     volume, 0 beyond the threshold. ``eta_scale`` (N, N) multiplies eta per pair (the
     passive factor); ``range_m`` the detection range of each run of a batch (default
-    ``params.range_m``)."""
-    p = stacked(pp)
+    ``params.range_m``). (A view of the planes :func:`_potential_terms` computes.)"""
     k = pair_ratio(params, range_m)
+    x = planes(pp) / _per_plane(minima(params), pp.d.ndim)
     with np.errstate(divide="ignore", invalid="ignore"):
-        return _potential_terms(p, p / minima(params), pp, k, eta_scale, etas(params))
+        return np.moveaxis(_potential_terms(x, pp, k, eta_scale, etas(params)), 0, -1)
 
 
-def _potential_terms(
-    p: F64, x: F64, pp: PairParameters, k: float | F64, eta_scale: F64, eta_p: F64
-) -> F64:
-    """:func:`potential_terms` given ``p = stacked(pp)``, ``x = p / p0``, the ratio ``k``
-    (a scalar or (..., 1, 1)) and ``eta_p = etas(params)``; floating-point errors ignored
-    by the caller. Where ``k <= 1`` there is no reaction volume: ``(x > 1) & (x <= k)``
-    never holds and U is 0 outside the protection volume."""
-    kk = k[..., None] if isinstance(k, np.ndarray) else k
-    eta = eta_p * eta_scale[..., None]
-    raw = eta * (1.0 / (x - 1.0) - 1.0 / (kk - 1.0))
-    u = np.where((x > 1.0) & (x <= kk), raw, 0.0)
+def _potential_terms(x: F64, pp: PairParameters, k: float | F64, eta_scale: F64, eta_p: F64) -> F64:
+    """(3, ..., N, K) planes of :func:`potential_terms` given ``x = p / p0`` (planes),
+    the ratio ``k`` (a scalar or (..., 1, 1)) and ``eta_p = etas(params)``;
+    floating-point errors ignored by the caller. Where ``k <= 1`` there is no reaction
+    volume: ``(x > 1) & (x <= k)`` never holds and U is 0 outside the protection volume."""
+    eta = _per_plane(eta_p, eta_scale.ndim) * eta_scale
+    raw = eta * (1.0 / (x - 1.0) - 1.0 / (k - 1.0))
+    u = np.where((x > 1.0) & (x <= k), raw, 0.0)
     u = np.where(x <= 1.0, np.inf, u)
-    return np.where(pp.offdiag[..., None], u, 0.0)
+    return np.where(pp.offdiag, u, 0.0)
 
 
 @dataclass(frozen=True, slots=True)
@@ -242,15 +250,24 @@ class Potential:
 
 def dominant_term(terms: F64, pp: PairParameters, params: LogicParams) -> I64:
     """Index of the dominating term: the deepest inside protection, else the largest U."""
-    return _dominant_term(terms, stacked(pp) / minima(params))
+    x = stacked(pp) / minima(params)
+    return _dominant_term(np.moveaxis(terms, -1, 0), np.moveaxis(x, -1, 0))
 
 
 def _dominant_term(terms: F64, x: F64) -> I64:
-    """:func:`dominant_term` given ``x = p / p0``."""
+    """:func:`dominant_term` given the planes (3, ...) of the terms and of ``x = p / p0``:
+    ``argmin`` / ``argmax`` over the three (the first of equals), by comparisons."""
     inside = x <= 1.0
-    deepest = np.argmin(np.where(inside, x, np.inf), axis=-1)
-    largest = np.argmax(np.where(inside, 0.0, terms), axis=-1)
-    return np.where(inside.any(axis=-1), deepest, largest)
+    a = np.where(inside, x, np.inf)  # never NaN (a NaN x is not inside)
+    first = a[1] < a[0]
+    deepest = np.where(a[2] < np.where(first, a[1], a[0]), 2, np.where(first, 1, 0))
+    b = np.where(inside, 0.0, terms)
+    if np.isnan(b).any():
+        largest = np.argmax(b, axis=0)  # (a NaN is the largest, as argmax has it)
+    else:
+        first = b[1] > b[0]
+        largest = np.where(b[2] > np.where(first, b[1], b[0]), 2, np.where(first, 1, 0))
+    return np.where(inside.any(axis=0), deepest, largest)
 
 
 def parameter_gradients(pp: PairParameters, params: LogicParams, vel_mps: F64) -> F64:
@@ -317,9 +334,9 @@ class PotentialValues:
     """What :func:`potential` computes before the gradients, kept so that the gradients
     of some pairs only (a sparse layout's avoiding pairs) can be computed from it."""
 
-    p_all: F64  # (..., N, K, 3) stacked (tau, s, d)
-    x: F64  # (..., N, K, 3) p / p0
-    terms: F64  # (..., N, K, 3) unsaturated U^tau, U^s, U^d
+    p_all: F64  # (3, ..., N, K) the planes of (tau, s, d)
+    x: F64  # (3, ..., N, K) p / p0
+    terms: F64  # (3, ..., N, K) unsaturated U^tau, U^s, U^d
     dominant: I64  # (..., N, K)
     u_raw: F64  # (..., N, K)
     u: F64  # (..., N, K)
@@ -358,13 +375,12 @@ def potential_values(
 ) -> PotentialValues:
     """The values of :func:`potential` (no gradients); floating-point errors ignored by
     the caller."""
-    p_all = stacked(pp)
+    p_all = planes(pp)
     p0_all, eta_p = minima(params), etas(params)
-    x = p_all / p0_all
-    terms = _potential_terms(p_all, x, pp, pair_ratio(params, range_m), eta_scale, eta_p)
+    x = p_all / _per_plane(p0_all, pp.d.ndim)
+    terms = _potential_terms(x, pp, pair_ratio(params, range_m), eta_scale, eta_p)
     dom = _dominant_term(terms, x)
-    is_tau, is_s = (dom == TAU)[..., None], (dom == S)[..., None]
-    u_raw = _pick(is_tau, is_s, terms)
+    u_raw = _pick(dom, terms)
     u_raw = np.where(visible, u_raw, 0.0)
     u = np.minimum(u_raw, u_max_mps2[..., :, None])
     return PotentialValues(p_all=p_all, x=x, terms=terms, dominant=dom, u_raw=u_raw, u=u)
@@ -385,7 +401,6 @@ def potential_gradients(
     gradient is not finite, the distance term's is used."""
     p0_all, eta_p = minima(params), etas(params)
     dom = v.dominant
-    is_tau, is_s = (dom == TAU)[..., None], (dom == S)[..., None]
     grads = np.stack(_gradients(pp, params, vel_mps), axis=-2)  # (..., term, xyz)
     ok = np.asarray(np.isfinite(grads).all(axis=-1))  # (..., term)
     units = _unit_normal(grads)
@@ -399,7 +414,7 @@ def potential_gradients(
     ok_p = ok.reshape(-1)[at].reshape(*dom.shape, 1)
     g_p = np.where(ok_p, dominating(grads), grads[..., DIST, :])
     # dU/dp < 0 everywhere in the reaction volume: grad U points along -grad p.
-    p = _pick(is_tau, is_s, v.p_all)
+    p = _pick(dom, v.p_all)
     p0 = p0_all[dom]
     eta = eta_p[dom] * eta_scale
     du_dp = np.where(p > p0, -eta * p0 / (p - p0) ** 2, np.nan)
@@ -419,6 +434,7 @@ def _unit_normal(g: F64) -> F64:
 
 def _blended_normal(normal: F64, terms: F64, x: F64, units: F64, ok: B, blend: float) -> F64:
     """The normal as a weighted mean of the terms' unit normals (``units`` (..., 3, 3),
+    ``terms`` and ``x`` as planes (3, ...)),
     used where their gradient is finite: ``ok`` (..., 3)), each weighted by how close it
     is to dominating: 1 for the dominating term, falling linearly to 0 at a relative gap
     of ``blend`` (in U outside the protection volume, in p / p0 inside it).
@@ -427,15 +443,17 @@ def _blended_normal(normal: F64, terms: F64, x: F64, units: F64, ok: B, blend: f
     gradient, alone, jumps there (a sign decided at a threshold, and chatter in flight);
     the blend is continuous. Weights are symmetric in (i, j) and each term's normal is
     odd, so the pair's normals stay exact negations."""
-    inside = (x <= 1.0).any(axis=-1, keepdims=True)
-    x_min = np.min(x, axis=-1, keepdims=True)
-    u_top = np.max(np.where(np.isfinite(terms), terms, 0.0), axis=-1, keepdims=True)
+    inside = (x <= 1.0).any(axis=0)
+    x_min = np.min(x, axis=0)
+    u_top = np.max(np.where(np.isfinite(terms), terms, 0.0), axis=0)
     with np.errstate(all="ignore"):
         w_in = 1.0 - (x - x_min) / (blend * x_min)
         w_out = np.where(u_top > 0.0, 1.0 - (u_top - terms) / (blend * u_top), 0.0)
     w = np.clip(np.where(inside, w_in, w_out), 0.0, 1.0)
     w = np.where(np.isfinite(w), w, 0.0)
-    part = w[..., None] * np.where(ok[..., None], units, 0.0)  # (..., term, xyz)
+    part = np.moveaxis(w, 0, -1)[..., None] * np.where(
+        ok[..., None], units, 0.0
+    )  # (..., term, xyz)
     # Summed term by term from 0, as one term's share after another.
     total = 0.0 + part[..., TAU, :] + part[..., S, :] + part[..., DIST, :]
     tx, ty, tz = total[..., 0], total[..., 1], total[..., 2]
@@ -444,8 +462,6 @@ def _blended_normal(normal: F64, terms: F64, x: F64, units: F64, ok: B, blend: f
     return np.where(norm > 1e-6, total / np.where(norm > 1e-6, norm, 1.0), normal)
 
 
-def _pick(is_tau: B, is_s: B, values: F64) -> F64:
-    """(N, N) entry of ``values`` (N, N, 3) at the dominating term."""
-    return np.where(
-        is_tau[..., 0], values[..., TAU], np.where(is_s[..., 0], values[..., S], values[..., DIST])
-    )
+def _pick(dom: I64, values: F64) -> F64:
+    """(..., N, K) entry of the planes ``values`` (3, ..., N, K) at the dominating term."""
+    return np.where(dom == TAU, values[TAU], np.where(dom == S, values[S], values[DIST]))

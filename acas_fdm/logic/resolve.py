@@ -247,6 +247,10 @@ def _avoiding_pairs_only(
         extra = x.shape[len(pair_shape) :]
         return np.take(x.reshape(n_all * k, *extra), sel, axis=0).reshape(rows, 1, *extra)
 
+    def planes_at_rows(x: F64) -> F64:
+        """Planes ``x`` (3, pair_shape) at the rows' pairs: (3, rows, 1)."""
+        return np.take(x.reshape(3, n_all * k), sel, axis=1).reshape(3, rows, 1)
+
     index = np.arange(rows, dtype=np.int64)
     index[:n_rows] = n_rows + intruder
     in_use = np.zeros(rows, dtype=bool)
@@ -279,9 +283,9 @@ def _avoiding_pairs_only(
         wdw=None if pp.wdw is None else at_rows(pp.wdw),
     )
     v_r = PotentialValues(
-        p_all=at_rows(values.p_all),
-        x=at_rows(values.x),
-        terms=at_rows(values.terms),
+        p_all=planes_at_rows(values.p_all),
+        x=planes_at_rows(values.x),
+        terms=planes_at_rows(values.terms),
         dominant=at_rows(values.dominant),
         u_raw=at_rows(values.u_raw),
         u=at_rows(values.u),
