@@ -133,12 +133,14 @@ def sliding_directions(
     l_hat, l_norm = _unit(l_raw)
     right = right_of_heading(vel_mps)
     # Degenerate gradient (vertical): any horizontal direction is tangent.
-    fallback = np.where(
-        coop[..., None],
-        np.where(own_lower[..., None], 1.0, -1.0) * _EX,
-        right[..., :, None, :],
-    )
-    l_hat = np.where((l_norm > 1e-9)[..., None], l_hat, fallback)
+    keep = l_norm > 1e-9
+    if not keep.all():  # (rare: else every l stands)
+        fallback = np.where(
+            coop[..., None],
+            np.where(own_lower[..., None], 1.0, -1.0) * _EX,
+            right[..., :, None, :],
+        )
+        l_hat = np.where(keep[..., None], l_hat, fallback)
 
     sv = signing_vectors(vel_mps, acc_mps2, params)
     sv_h = sv.copy()
