@@ -188,7 +188,14 @@ def avoidance(
             traffic, params, u_max_mps2, lay, pp, values, eta_scale, avoiding, fade, pair_shape
         )
         force = pair_force.sum(axis=-2)  # the same sums as without compaction
-        pot = replace(pot, normal=normal, grad=grad)
+        pot = Potential(
+            u=pot.u,
+            u_raw=pot.u_raw,
+            dominant=pot.dominant,
+            grad=grad,
+            normal=normal,
+            active=pot.active,
+        )
     if params.saturation in (Saturation.SUM, Saturation.URGENCY):
         norm = _norm3(force)[..., None]
         cap = u_max_mps2[..., None]
@@ -216,8 +223,9 @@ def _avoiding_pairs_only(
 
     The avoiding pairs become the "aircraft" of one run with one slot each (their rows;
     a run, not a batch of one-aircraft runs: arrays of fewer axes are faster): row p is
-    a copy of its own aircraft, its slot points at a copy of its intruder among the real
-    aircraft appended after the rows (which have no slot in use). Every number of a
+    a copy of its own aircraft, its slot points at a row holding a copy of its intruder:
+    one of the rows the intruder owns, or, for an intruder that owns none (a passive
+    one, say), a row appended after the pairs' (with no slot in use). Every number of a
     pair is computed from the two aircraft alone, as in the layout, so the values are
     the same, without the padding of the slots (the layout's K is the largest count of
     neighbours, often several times the mean): the pair parameters and the potentials'
@@ -230,11 +238,20 @@ def _avoiding_pairs_only(
     n_all = math.prod(pair_shape[:-1])  # aircraft of the batch
     (flat_pair,) = np.nonzero(avoiding.reshape(-1))
     owner = flat_pair // k
-    intruder = lay.index.reshape(-1)[flat_pair]
+    intruder = np.take(lay.index, flat_pair)
     n_rows = len(owner)
-    rows = n_rows + n_all
-    own = np.concatenate([owner, np.arange(n_all)])
-    sel = np.concatenate([flat_pair, np.zeros(n_all, dtype=np.int64)])
+    # A row of each aircraft: one of its own pairs', else (an intruder only) appended.
+    row_of = np.full(n_all, -1, dtype=np.int64)
+    row_of[owner] = np.arange(n_rows, dtype=np.int64)
+    lacking = np.zeros(n_all, dtype=bool)
+    lacking[intruder] = True
+    lacking &= row_of < 0
+    extra_own = np.flatnonzero(lacking)
+    n_extra = len(extra_own)
+    row_of[extra_own] = np.arange(n_rows, n_rows + n_extra, dtype=np.int64)
+    rows = n_rows + n_extra
+    own = np.concatenate([owner, extra_own])
+    sel = np.concatenate([flat_pair, np.zeros(n_extra, dtype=np.int64)])
 
     def per_row(a: NDArray[G]) -> NDArray[G]:
         extra = a.shape[len(pair_shape) - 1 :]
@@ -252,7 +269,7 @@ def _avoiding_pairs_only(
         return np.take(x.reshape(3, n_all * k), sel, axis=1).reshape(3, rows, 1)
 
     index = np.arange(rows, dtype=np.int64)
-    index[:n_rows] = n_rows + intruder
+    index[:n_rows] = np.take(row_of, intruder)
     in_use = np.zeros(rows, dtype=bool)
     in_use[:n_rows] = True
     rows_lay = Layout(rows, index=index[:, None], valid=in_use[:, None])
