@@ -31,7 +31,10 @@ def pairs_within(pos_m: F64, radius_m: float | F64) -> tuple[I64, I64]:
     n = pos_m.shape[-2]
     flat = np.ascontiguousarray(pos_m).reshape(-1, n, 3)
     runs = flat.shape[0]
-    radii = np.broadcast_to(np.asarray(radius_m, dtype=float), pos_m.shape[:-2]).reshape(runs)
+    if isinstance(radius_m, float | int):
+        radii: list[float] | F64 = [float(radius_m)] * runs
+    else:
+        radii = np.broadcast_to(np.asarray(radius_m, dtype=float), pos_m.shape[:-2]).reshape(runs)
     firsts: list[I64] = []
     seconds: list[I64] = []
     for b in range(runs):

@@ -19,6 +19,7 @@ the sparse indices are flat over the batch's aircraft and never cross runs.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import TypeVar
@@ -101,10 +102,10 @@ def from_pairs(first: I64, second: I64, batch_shape: tuple[int, ...], n: int) ->
     """The sparse layout of the unordered pairs ``(first[p], second[p])`` (flat aircraft
     indices over the batch, ``run * n + i``; each pair once, never across runs): both
     directions, each aircraft's neighbours in ascending order."""
-    total = int(np.prod(batch_shape, dtype=np.int64)) * n
+    total = math.prod(batch_shape) * n
     m = len(first)
-    src = np.concatenate([first, second]).astype(np.int64)
-    dst = np.concatenate([second, first]).astype(np.int64)
+    src = np.concatenate([first, second], dtype=np.int64)
+    dst = np.concatenate([second, first], dtype=np.int64)
     # Each directed pair's code is unique: sorting the codes sorts by (src, dst).
     order = np.argsort(src * total + dst)
     src, dst = src[order], dst[order]
