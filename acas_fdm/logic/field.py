@@ -411,7 +411,7 @@ def potential_gradients(
         return np.take(a.reshape(-1, 3), at, axis=0).reshape(*dom.shape, 3)
 
     # Where a guarded denominator still overflowed, fall back on the distance gradient.
-    ok_p = ok.reshape(-1)[at].reshape(*dom.shape, 1)
+    ok_p = np.take(ok, at).reshape(*dom.shape, 1)
     g_p = np.where(ok_p, dominating(grads), grads[..., DIST, :])
     # dU/dp < 0 everywhere in the reaction volume: grad U points along -grad p.
     p = _pick(dom, v.p_all)
@@ -434,10 +434,10 @@ def _unit_normal(g: F64) -> F64:
 
 def _blended_normal(normal: F64, terms: F64, x: F64, units: F64, ok: B, blend: float) -> F64:
     """The normal as a weighted mean of the terms' unit normals (``units`` (..., 3, 3),
-    ``terms`` and ``x`` as planes (3, ...)),
-    used where their gradient is finite: ``ok`` (..., 3)), each weighted by how close it
-    is to dominating: 1 for the dominating term, falling linearly to 0 at a relative gap
-    of ``blend`` (in U outside the protection volume, in p / p0 inside it).
+    each used where its gradient is finite: ``ok`` (..., 3)), each weighted by how close
+    it is to dominating: 1 for the dominating term, falling linearly to 0 at a relative
+    gap of ``blend`` (in U outside the protection volume, in p / p0 inside it; ``terms``
+    and ``x`` as planes (3, ...)).
 
     U = max(U^tau, U^s, U^d) has a kink where two terms cross: the dominating term's
     gradient, alone, jumps there (a sign decided at a threshold, and chatter in flight);
@@ -451,9 +451,8 @@ def _blended_normal(normal: F64, terms: F64, x: F64, units: F64, ok: B, blend: f
         w_out = np.where(u_top > 0.0, 1.0 - (u_top - terms) / (blend * u_top), 0.0)
     w = np.clip(np.where(inside, w_in, w_out), 0.0, 1.0)
     w = np.where(np.isfinite(w), w, 0.0)
-    part = np.moveaxis(w, 0, -1)[..., None] * np.where(
-        ok[..., None], units, 0.0
-    )  # (..., term, xyz)
+    shares = np.where(ok[..., None], units, 0.0)  # (..., term, xyz)
+    part = np.moveaxis(w, 0, -1)[..., None] * shares
     # Summed term by term from 0, as one term's share after another.
     total = 0.0 + part[..., TAU, :] + part[..., S, :] + part[..., DIST, :]
     tx, ty, tz = total[..., 0], total[..., 1], total[..., 2]
