@@ -58,6 +58,8 @@ class PairParameters:
     offdiag: B  # (N, N) off the diagonal, or (..., N, K) the slots in use (and tracked)
     layout: Layout
     vel_oth: F64  # (..., N, K, 3) (or a broadcast view) the intruder's velocity as seen by i
+    # (..., N, K) w^T D w, where computed with the pairs (None: computed where needed)
+    wdw: F64 | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -72,8 +74,44 @@ class Perceived:
     valid: B
 
 
+# The constant vectors of each parameter set, computed once (read-only): keyed by the
+# object (held, so that its id is not reused), a few sets at a time.
+_CONSTANTS: dict[int, tuple[LogicParams, F64, F64, F64]] = {}
+
+
+def _readonly(values: list[float]) -> F64:
+    out = np.array(values, dtype=float)
+    out.flags.writeable = False
+    return out
+
+
+def _constants(params: LogicParams) -> tuple[LogicParams, F64, F64, F64]:
+    """(params, diag(D), p0, eta) of ``params``, each (3,) over (tau, s, d) or (x, y, z)."""
+    hit = _CONSTANTS.get(id(params))
+    if hit is not None and hit[0] is params:
+        return hit
+    if len(_CONSTANTS) >= 16:
+        _CONSTANTS.clear()
+    hit = (
+        params,
+        _readonly([1.0, 1.0, params.rho**2]),
+        _readonly([params.tau0_s, params.s0_s, params.h0_m]),
+        _readonly([params.eta_tau_mps2, params.eta_s_mps2, params.eta_d_mps2]),
+    )
+    _CONSTANTS[id(params)] = hit
+    return hit
+
+
 def scale_vector(params: LogicParams) -> F64:
-    return np.array([1.0, 1.0, params.rho**2])
+    """diag(D) = (1, 1, rho^2) (read-only, shared)."""
+    return _constants(params)[1]
+
+
+def w_dw(pp: PairParameters, params: LogicParams) -> F64:
+    """(..., N, K) w^T D w of every pair (``pp.wdw`` if it was computed with them)."""
+    if pp.wdw is not None:
+        return pp.wdw
+    return np.einsum("...ijk,...ijk->...ij", pp.w * scale_vector(params), pp.w)
 
 
 def pair_parameters(
@@ -104,10 +142,11 @@ def pair_parameters(
     d = np.sqrt(d2)
     q = np.einsum("...ijk,...ijk->...ij", dr, w)
     p_own = np.einsum("...ijk,...ik->...ij", dr, vel_mps)
-    if perceived is None:
+    if perceived is None and lay.dense:
         p_oth = lay.dot_oth(dr, vel_mps)
-    else:
+    else:  # (sparse: ``vel_oth`` is the layout's ``oth3(vel_mps)``, as ``dot_oth`` reads it)
         p_oth = np.einsum("...ijk,...ijk->...ij", dr, vel_oth)
+    wdw = np.einsum("...ijk,...ijk->...ij", w * dvec, w)
     with np.errstate(all="ignore"):
         tau = np.where((q < 0.0) & offdiag, -d2 / q, np.inf)
         s_own = np.where((p_own > 0.0) & offdiag, d2 / p_own, np.inf)
@@ -129,16 +168,18 @@ def pair_parameters(
         offdiag=offdiag,
         layout=lay,
         vel_oth=vel_oth,
+        wdw=wdw,
     )
 
 
 def minima(params: LogicParams) -> F64:
     """p0 of (tau, s, d): the protection volume."""
-    return np.array([params.tau0_s, params.s0_s, params.h0_m])
+    return _constants(params)[2]
 
 
 def etas(params: LogicParams) -> F64:
-    return np.array([params.eta_tau_mps2, params.eta_s_mps2, params.eta_d_mps2])
+    """eta of (tau, s, d) (read-only, shared)."""
+    return _constants(params)[3]
 
 
 def stacked(pp: PairParameters) -> F64:
@@ -160,32 +201,40 @@ def pair_ratio(params: LogicParams, range_m: F64 | None) -> float | F64:
     return np.asarray(params.ratio_at(range_m), dtype=float)[..., None, None]
 
 
+def planes(pp: PairParameters) -> F64:
+    """(3, ..., N, K) array of (tau, s, d): each parameter a contiguous plane (the
+    elementwise maths of the three terms runs over whole planes, not over rows of 3)."""
+    return np.stack([pp.tau, pp.s, pp.d])
+
+
+def _per_plane(v: F64, ndim: int) -> F64:
+    """(3,) values as (3, 1, ..., 1), to broadcast over (3, ...) planes of ``ndim`` axes."""
+    return v.reshape(3, *([1] * ndim))
+
+
 def potential_terms(
     pp: PairParameters, params: LogicParams, eta_scale: F64, range_m: F64 | None = None
 ) -> F64:
     """(N, N, 3) unsaturated potentials U^tau, U^s, U^d; +inf inside the protection
     volume, 0 beyond the threshold. ``eta_scale`` (N, N) multiplies eta per pair (the
     passive factor); ``range_m`` the detection range of each run of a batch (default
-    ``params.range_m``)."""
-    p = stacked(pp)
+    ``params.range_m``). (A view of the planes :func:`_potential_terms` computes.)"""
     k = pair_ratio(params, range_m)
+    x = planes(pp) / _per_plane(minima(params), pp.d.ndim)
     with np.errstate(divide="ignore", invalid="ignore"):
-        return _potential_terms(p, p / minima(params), pp, k, eta_scale, etas(params))
+        return np.moveaxis(_potential_terms(x, pp, k, eta_scale, etas(params)), 0, -1)
 
 
-def _potential_terms(
-    p: F64, x: F64, pp: PairParameters, k: float | F64, eta_scale: F64, eta_p: F64
-) -> F64:
-    """:func:`potential_terms` given ``p = stacked(pp)``, ``x = p / p0``, the ratio ``k``
-    (a scalar or (..., 1, 1)) and ``eta_p = etas(params)``; floating-point errors ignored
-    by the caller. Where ``k <= 1`` there is no reaction volume: ``(x > 1) & (x <= k)``
-    never holds and U is 0 outside the protection volume."""
-    kk = k[..., None] if isinstance(k, np.ndarray) else k
-    eta = eta_p * eta_scale[..., None]
-    raw = eta * (1.0 / (x - 1.0) - 1.0 / (kk - 1.0))
-    u = np.where((x > 1.0) & (x <= kk), raw, 0.0)
+def _potential_terms(x: F64, pp: PairParameters, k: float | F64, eta_scale: F64, eta_p: F64) -> F64:
+    """(3, ..., N, K) planes of :func:`potential_terms` given ``x = p / p0`` (planes),
+    the ratio ``k`` (a scalar or (..., 1, 1)) and ``eta_p = etas(params)``;
+    floating-point errors ignored by the caller. Where ``k <= 1`` there is no reaction
+    volume: ``(x > 1) & (x <= k)`` never holds and U is 0 outside the protection volume."""
+    eta = _per_plane(eta_p, eta_scale.ndim) * eta_scale
+    raw = eta * (1.0 / (x - 1.0) - 1.0 / (k - 1.0))
+    u = np.where((x > 1.0) & (x <= k), raw, 0.0)
     u = np.where(x <= 1.0, np.inf, u)
-    return np.where(pp.offdiag[..., None], u, 0.0)
+    return np.where(pp.offdiag, u, 0.0)
 
 
 @dataclass(frozen=True, slots=True)
@@ -201,15 +250,24 @@ class Potential:
 
 def dominant_term(terms: F64, pp: PairParameters, params: LogicParams) -> I64:
     """Index of the dominating term: the deepest inside protection, else the largest U."""
-    return _dominant_term(terms, stacked(pp) / minima(params))
+    x = stacked(pp) / minima(params)
+    return _dominant_term(np.moveaxis(terms, -1, 0), np.moveaxis(x, -1, 0))
 
 
 def _dominant_term(terms: F64, x: F64) -> I64:
-    """:func:`dominant_term` given ``x = p / p0``."""
+    """:func:`dominant_term` given the planes (3, ...) of the terms and of ``x = p / p0``:
+    ``argmin`` / ``argmax`` over the three (the first of equals), by comparisons."""
     inside = x <= 1.0
-    deepest = np.argmin(np.where(inside, x, np.inf), axis=-1)
-    largest = np.argmax(np.where(inside, 0.0, terms), axis=-1)
-    return np.where(inside.any(axis=-1), deepest, largest)
+    a = np.where(inside, x, np.inf)  # never NaN (a NaN x is not inside)
+    first = a[1] < a[0]
+    deepest = np.where(a[2] < np.where(first, a[1], a[0]), 2, np.where(first, 1, 0))
+    b = np.where(inside, 0.0, terms)
+    if np.isnan(b).any():
+        largest = np.argmax(b, axis=0)  # (a NaN is the largest, as argmax has it)
+    else:
+        first = b[1] > b[0]
+        largest = np.where(b[2] > np.where(first, b[1], b[0]), 2, np.where(first, 1, 0))
+    return np.where(inside.any(axis=0), deepest, largest)
 
 
 def parameter_gradients(pp: PairParameters, params: LogicParams, vel_mps: F64) -> F64:
@@ -234,7 +292,7 @@ def _gradients(pp: PairParameters, params: LogicParams, vel_mps: F64) -> tuple[F
     dr = pp.dr
     d2 = pp.d2[..., None]
     dw = pp.w * dvec
-    wnorm = np.sqrt(np.einsum("...ijk,...ijk->...ij", dw, pp.w))
+    wnorm = np.sqrt(w_dw(pp, params))
     guard = params.grad_guard * pp.d * wnorm
     q = np.where(np.abs(pp.q) < guard, -guard, pp.q)
     q = np.where(q == 0.0, -1.0, q)[..., None]
@@ -271,6 +329,19 @@ def potential(
         return _potential(pp, params, vel_mps, eta_scale, u_max_mps2, visible, range_m, gradients)
 
 
+@dataclass(frozen=True, slots=True)
+class PotentialValues:
+    """What :func:`potential` computes before the gradients, kept so that the gradients
+    of some pairs only (a sparse layout's avoiding pairs) can be computed from it."""
+
+    p_all: F64  # (3, ..., N, K) the planes of (tau, s, d)
+    x: F64  # (3, ..., N, K) p / p0
+    terms: F64  # (3, ..., N, K) unsaturated U^tau, U^s, U^d
+    dominant: I64  # (..., N, K)
+    u_raw: F64  # (..., N, K)
+    u: F64  # (..., N, K)
+
+
 def _potential(
     pp: PairParameters,
     params: LogicParams,
@@ -282,32 +353,76 @@ def _potential(
     gradients: bool = True,
 ) -> Potential:
     """:func:`potential`, floating-point errors ignored by the caller."""
-    p_all = stacked(pp)
+    v = potential_values(pp, params, eta_scale, u_max_mps2, visible, range_m)
+    if not gradients:
+        empty = np.zeros((*v.u.shape[:-1], 0, 3))
+        return Potential(
+            u=v.u, u_raw=v.u_raw, dominant=v.dominant, grad=empty, normal=empty, active=v.u > 0.0
+        )
+    grad, normal = potential_gradients(pp, params, vel_mps, eta_scale, v)
+    return Potential(
+        u=v.u, u_raw=v.u_raw, dominant=v.dominant, grad=grad, normal=normal, active=v.u > 0.0
+    )
+
+
+def potential_values(
+    pp: PairParameters,
+    params: LogicParams,
+    eta_scale: F64,
+    u_max_mps2: F64,
+    visible: B,
+    range_m: F64 | None,
+) -> PotentialValues:
+    """The values of :func:`potential` (no gradients); floating-point errors ignored by
+    the caller."""
+    p_all = planes(pp)
     p0_all, eta_p = minima(params), etas(params)
-    x = p_all / p0_all
-    terms = _potential_terms(p_all, x, pp, pair_ratio(params, range_m), eta_scale, eta_p)
+    x = p_all / _per_plane(p0_all, pp.d.ndim)
+    terms = _potential_terms(x, pp, pair_ratio(params, range_m), eta_scale, eta_p)
     dom = _dominant_term(terms, x)
-    is_tau, is_s = (dom == TAU)[..., None], (dom == S)[..., None]
-    u_raw = _pick(is_tau, is_s, terms)
+    u_raw = _pick(dom, terms)
     u_raw = np.where(visible, u_raw, 0.0)
     u = np.minimum(u_raw, u_max_mps2[..., :, None])
-    if not gradients:
-        empty = np.zeros((*u.shape[:-1], 0, 3))
-        return Potential(u=u, u_raw=u_raw, dominant=dom, grad=empty, normal=empty, active=u > 0.0)
-    g_tau, g_s, g_d = _gradients(pp, params, vel_mps)
-    g_p = np.where(is_tau, g_tau, np.where(is_s, g_s, g_d))
+    return PotentialValues(p_all=p_all, x=x, terms=terms, dominant=dom, u_raw=u_raw, u=u)
+
+
+def potential_gradients(
+    pp: PairParameters,
+    params: LogicParams,
+    vel_mps: F64,
+    eta_scale: F64,
+    v: PotentialValues,
+) -> tuple[F64, F64]:
+    """The gradient of the dominating potential and the (blended) unit normal, from the
+    values ``v`` of the same pairs; floating-point errors ignored by the caller.
+
+    The three terms' gradients are stacked (..., 3, 3) and their unit normals computed
+    at once (each the same numbers as one term's alone); where the dominating term's
+    gradient is not finite, the distance term's is used."""
+    p0_all, eta_p = minima(params), etas(params)
+    dom = v.dominant
+    grads = np.stack(_gradients(pp, params, vel_mps), axis=-2)  # (..., term, xyz)
+    ok = np.asarray(np.isfinite(grads).all(axis=-1))  # (..., term)
+    units = _unit_normal(grads)
+    # The dominating term's rows of (..., 3, 3) arrays, read by flat index.
+    at = np.arange(0, 3 * dom.size, 3, dtype=np.int64) + dom.reshape(-1)
+
+    def dominating(a: F64) -> F64:
+        return np.take(a.reshape(-1, 3), at, axis=0).reshape(*dom.shape, 3)
+
     # Where a guarded denominator still overflowed, fall back on the distance gradient.
-    g_p = np.where(np.isfinite(g_p).all(axis=-1, keepdims=True), g_p, g_d)
+    ok_p = np.take(ok, at).reshape(*dom.shape, 1)
+    g_p = np.where(ok_p, dominating(grads), grads[..., DIST, :])
     # dU/dp < 0 everywhere in the reaction volume: grad U points along -grad p.
-    p = _pick(is_tau, is_s, p_all)
+    p = _pick(dom, v.p_all)
     p0 = p0_all[dom]
     eta = eta_p[dom] * eta_scale
     du_dp = np.where(p > p0, -eta * p0 / (p - p0) ** 2, np.nan)
     grad = du_dp[..., None] * g_p
-    normal = _unit_normal(g_p)
+    normal = np.where(ok_p, dominating(units), units[..., DIST, :])
     if params.normal_blend > 0.0:
-        normal = _blended_normal(normal, terms, x, (g_tau, g_s, g_d), params.normal_blend)
-    return Potential(u=u, u_raw=u_raw, dominant=dom, grad=grad, normal=normal, active=u > 0.0)
+        normal = _blended_normal(normal, v.terms, v.x, units, ok, params.normal_blend)
+    return grad, normal
 
 
 def _unit_normal(g: F64) -> F64:
@@ -317,38 +432,35 @@ def _unit_normal(g: F64) -> F64:
     return np.where(norm > 0.0, -g / np.where(norm > 0.0, norm, 1.0), 0.0)
 
 
-def _blended_normal(
-    normal: F64, terms: F64, x: F64, grads: tuple[F64, F64, F64], blend: float
-) -> F64:
-    """The normal as a weighted mean of the terms' unit normals, each weighted by how
-    close it is to dominating: 1 for the dominating term, falling linearly to 0 at a
-    relative gap of ``blend`` (in U outside the protection volume, in p / p0 inside it).
+def _blended_normal(normal: F64, terms: F64, x: F64, units: F64, ok: B, blend: float) -> F64:
+    """The normal as a weighted mean of the terms' unit normals (``units`` (..., 3, 3),
+    each used where its gradient is finite: ``ok`` (..., 3)), each weighted by how close
+    it is to dominating: 1 for the dominating term, falling linearly to 0 at a relative
+    gap of ``blend`` (in U outside the protection volume, in p / p0 inside it; ``terms``
+    and ``x`` as planes (3, ...)).
 
     U = max(U^tau, U^s, U^d) has a kink where two terms cross: the dominating term's
     gradient, alone, jumps there (a sign decided at a threshold, and chatter in flight);
     the blend is continuous. Weights are symmetric in (i, j) and each term's normal is
     odd, so the pair's normals stay exact negations."""
-    inside = (x <= 1.0).any(axis=-1, keepdims=True)
-    x_min = np.min(x, axis=-1, keepdims=True)
-    u_top = np.max(np.where(np.isfinite(terms), terms, 0.0), axis=-1, keepdims=True)
+    inside = (x <= 1.0).any(axis=0)
+    x_min = np.min(x, axis=0)
+    u_top = np.max(np.where(np.isfinite(terms), terms, 0.0), axis=0)
     with np.errstate(all="ignore"):
         w_in = 1.0 - (x - x_min) / (blend * x_min)
         w_out = np.where(u_top > 0.0, 1.0 - (u_top - terms) / (blend * u_top), 0.0)
     w = np.clip(np.where(inside, w_in, w_out), 0.0, 1.0)
     w = np.where(np.isfinite(w), w, 0.0)
-    total = np.zeros_like(normal)
-    for k in (TAU, S, DIST):
-        g = grads[k]
-        ok = np.isfinite(g).all(axis=-1, keepdims=True)
-        total = total + w[..., k : k + 1] * np.where(ok, _unit_normal(np.where(ok, g, 0.0)), 0.0)
+    shares = np.where(ok[..., None], units, 0.0)  # (..., term, xyz)
+    part = np.moveaxis(w, 0, -1)[..., None] * shares
+    # Summed term by term from 0, as one term's share after another.
+    total = 0.0 + part[..., TAU, :] + part[..., S, :] + part[..., DIST, :]
     tx, ty, tz = total[..., 0], total[..., 1], total[..., 2]
     norm = np.sqrt(tx * tx + ty * ty + tz * tz)[..., None]
     # Opposed normals cancelling (or no weight at all): keep the dominating one.
     return np.where(norm > 1e-6, total / np.where(norm > 1e-6, norm, 1.0), normal)
 
 
-def _pick(is_tau: B, is_s: B, values: F64) -> F64:
-    """(N, N) entry of ``values`` (N, N, 3) at the dominating term."""
-    return np.where(
-        is_tau[..., 0], values[..., TAU], np.where(is_s[..., 0], values[..., S], values[..., DIST])
-    )
+def _pick(dom: I64, values: F64) -> F64:
+    """(..., N, K) entry of the planes ``values`` (3, ..., N, K) at the dominating term."""
+    return np.where(dom == TAU, values[TAU], np.where(dom == S, values[S], values[DIST]))

@@ -19,6 +19,7 @@ the sparse indices are flat over the batch's aircraft and never cross runs.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import TypeVar
@@ -69,13 +70,13 @@ class Layout:
         """Per-aircraft ``a`` (..., N) as each slot's intruder's: (..., 1, N) or (..., N, K)."""
         if self.index is None:
             return a[..., None, :]
-        return np.ascontiguousarray(a).reshape(-1)[self.index]
+        return np.take(a, self.index)  # (``take`` reads the flattened array: faster than [])
 
     def oth3(self, a: F64) -> F64:
         """Per-aircraft vectors ``a`` (..., N, 3) as each slot's intruder's."""
         if self.index is None:
             return a[..., None, :, :]
-        return np.ascontiguousarray(a).reshape(-1, a.shape[-1])[self.index]
+        return np.take(a.reshape(-1, a.shape[-1]), self.index, axis=0)
 
     def dot_oth(self, pair: F64, a: F64) -> F64:
         """``pair[i, k] . a[intruder of slot k]``: (..., N, K) from pair vectors (..., N, K, 3)
@@ -90,7 +91,7 @@ class Layout:
             return x.swapaxes(-1, -2)
         if self.reverse is None:
             raise ValueError("a compacted layout has no reverse pairs")
-        return np.ascontiguousarray(x).reshape(-1)[self.reverse]
+        return np.take(x, self.reverse)
 
 
 def dense(n: int) -> Layout:
@@ -101,24 +102,27 @@ def from_pairs(first: I64, second: I64, batch_shape: tuple[int, ...], n: int) ->
     """The sparse layout of the unordered pairs ``(first[p], second[p])`` (flat aircraft
     indices over the batch, ``run * n + i``; each pair once, never across runs): both
     directions, each aircraft's neighbours in ascending order."""
-    total = int(np.prod(batch_shape, dtype=np.int64)) * n
-    src = np.concatenate([first, second]).astype(np.int64)
-    dst = np.concatenate([second, first]).astype(np.int64)
-    order = np.lexsort((dst, src))
+    total = math.prod(batch_shape) * n
+    m = len(first)
+    src = np.concatenate([first, second], dtype=np.int64)
+    dst = np.concatenate([second, first], dtype=np.int64)
+    # Each directed pair's code is unique: sorting the codes sorts by (src, dst).
+    order = np.argsort(src * total + dst)
     src, dst = src[order], dst[order]
     deg = np.bincount(src, minlength=total)
     k = max(int(deg.max()) if len(deg) else 0, 1)
     start = np.cumsum(deg) - deg
-    slot = np.arange(len(src), dtype=np.int64) - start[src]
-    index = np.repeat(np.arange(total, dtype=np.int64), k).reshape(total, k)
-    index[src, slot] = dst
-    valid = np.zeros((total, k), dtype=bool)
-    valid[src, slot] = True
-    # The reverse of (src, dst) is (dst, src): find it among the sorted codes.
-    code = src * total + dst
-    where = np.searchsorted(code, dst * total + src)
-    reverse = np.arange(total * k, dtype=np.int64).reshape(total, k)
-    reverse[src, slot] = src[where] * k + slot[where]
+    # The flat slot (over the batch's aircraft times k) of each sorted pair.
+    flat = src * k + (np.arange(2 * m, dtype=np.int64) - start[src])
+    index = np.repeat(np.arange(total, dtype=np.int64), k)
+    index[flat] = dst
+    valid = np.zeros(total * k, dtype=bool)
+    valid[flat] = True
+    # The reverse of the pair at ``order[e]`` of the unsorted list is at ``order[e] +- m``.
+    where = np.empty(2 * m, dtype=np.int64)
+    where[order] = np.arange(2 * m, dtype=np.int64)
+    reverse = np.arange(total * k, dtype=np.int64)
+    reverse[flat] = flat[where[(order + m) % (2 * m)]] if m else flat
     shape = (*batch_shape, n, k)
     return Layout(
         n,

@@ -4,6 +4,7 @@ force with the avoidance of a baseline (``mvp``, ``vo``: logic/mvp.py, logic/vo.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -16,13 +17,19 @@ from acas_fdm.logic.attractive import (
     desired_vertical_speed,
 )
 from acas_fdm.logic.field import (
+    DIST,
+    TAU,
     PairParameters,
     Perceived,
     Potential,
+    PotentialValues,
+    S,
     pair_parameters,
     potential,
+    potential_gradients,
     potential_terms,
-    scale_vector,
+    potential_values,
+    w_dw,
 )
 from acas_fdm.logic.pairs import G, Layout, dense
 from acas_fdm.logic.params import FleeBy, LevelOff, LogicParams, Resolver, Saturation
@@ -134,12 +141,25 @@ def avoidance(
     # other pairs' forces are 0 whatever their direction, and each pair's numbers are its
     # own, so the commands are the same.
     compact = not lay.dense and traffic.perceived is None
-    pot = potential(pp, params, vel, eta_scale, u_max_mps2, visible, range_m, not compact)
+    if compact:
+        with np.errstate(all="ignore"):
+            values = potential_values(pp, params, eta_scale, u_max_mps2, visible, range_m)
+        empty = np.zeros((*pair_shape[:-1], 0, 3))
+        pot = Potential(
+            u=values.u,
+            u_raw=values.u_raw,
+            dominant=values.dominant,
+            grad=empty,
+            normal=empty,
+            active=values.u > 0.0,
+        )
+    else:
+        pot = potential(pp, params, vel, eta_scale, u_max_mps2, visible, range_m)
     avoiding = pot.active & traffic.cooperative[..., :, None]
     if params.ignore_diverging:
         # Diverging beyond rounding: q > guard * d * |D w| (a tangent pair at closest
         # approach, q ~ 0, is still avoided).
-        dw = np.sqrt(np.einsum("...ijk,...ijk->...ij", pp.w * scale_vector(params), pp.w))
+        dw = np.sqrt(w_dw(pp, params))
         avoiding &= pp.q <= params.grad_guard * pp.d * dw
     levels = release_levels(traffic, pp, params)
     fade = release(pp, pp, pot.u_raw, visible, params, levels)
@@ -165,10 +185,17 @@ def avoidance(
         force = pair_force.sum(axis=-2)  # over the intruders j of each own aircraft i
     else:
         pair_force, mode, normal, grad = _avoiding_pairs_only(
-            traffic, params, u_max_mps2, range_m, lay, visible, avoiding, fade, pair_shape
+            traffic, params, u_max_mps2, lay, pp, values, eta_scale, avoiding, fade, pair_shape
         )
         force = pair_force.sum(axis=-2)  # the same sums as without compaction
-        pot = replace(pot, normal=normal, grad=grad)
+        pot = Potential(
+            u=pot.u,
+            u_raw=pot.u_raw,
+            dominant=pot.dominant,
+            grad=grad,
+            normal=normal,
+            active=pot.active,
+        )
     if params.saturation in (Saturation.SUM, Saturation.URGENCY):
         norm = _norm3(force)[..., None]
         cap = u_max_mps2[..., None]
@@ -182,9 +209,10 @@ def _avoiding_pairs_only(
     traffic: Traffic,
     params: LogicParams,
     u_max_mps2: F64,
-    range_m: F64 | None,
     lay: Layout,
-    visible: B,
+    pp: PairParameters,
+    values: PotentialValues,
+    eta_scale: F64,
     avoiding: B,
     fade: F64 | None,
     pair_shape: tuple[int, ...],
@@ -193,71 +221,120 @@ def _avoiding_pairs_only(
     computed at those pairs only and put back in their slots (0 and ``MODE_NONE``
     elsewhere).
 
-    The avoiding pairs become a batch of one-aircraft "runs" with one slot each: row p
-    is a copy of its own aircraft, its slot points at a copy of its intruder among the
-    real aircraft appended after the rows (which have no slot in use). Every number of a
+    The avoiding pairs become the "aircraft" of one run with one slot each (their rows;
+    a run, not a batch of one-aircraft runs: arrays of fewer axes are faster): row p is
+    a copy of its own aircraft, its slot points at a row holding a copy of its intruder:
+    one of the rows the intruder owns, or, for an intruder that owns none (a passive
+    one, say), a row appended after the pairs' (with no slot in use). Every number of a
     pair is computed from the two aircraft alone, as in the layout, so the values are
     the same, without the padding of the slots (the layout's K is the largest count of
-    neighbours, often several times the mean)."""
+    neighbours, often several times the mean): the pair parameters and the potentials'
+    values (``pp``, ``values``, of the whole layout) are read at the avoiding pairs, the
+    gradients and directions computed there. The appended rows' pair values are copies
+    of the first avoiding pair's (finite; no slot of theirs is in use, their results are
+    dropped)."""
     assert lay.index is not None
     k = pair_shape[-1]
-    n_all = int(np.prod(pair_shape[:-1], dtype=np.int64))  # aircraft of the batch
-    owner, slot = np.nonzero(avoiding.reshape(n_all, k))
-    intruder = lay.index.reshape(n_all, k)[owner, slot]
+    n_all = math.prod(pair_shape[:-1])  # aircraft of the batch
+    (flat_pair,) = np.nonzero(avoiding.reshape(-1))
+    owner = flat_pair // k
+    intruder = np.take(lay.index, flat_pair)
     n_rows = len(owner)
-    rows = n_rows + n_all
-    own = np.concatenate([owner, np.arange(n_all)])
+    # A row of each aircraft: one of its own pairs', else (an intruder only) appended.
+    row_of = np.full(n_all, -1, dtype=np.int64)
+    row_of[owner] = np.arange(n_rows, dtype=np.int64)
+    lacking = np.zeros(n_all, dtype=bool)
+    lacking[intruder] = True
+    lacking &= row_of < 0
+    extra_own = np.flatnonzero(lacking)
+    n_extra = len(extra_own)
+    row_of[extra_own] = np.arange(n_rows, n_rows + n_extra, dtype=np.int64)
+    rows = n_rows + n_extra
+    own = np.concatenate([owner, extra_own])
+    sel = np.concatenate([flat_pair, np.zeros(n_extra, dtype=np.int64)])
 
     def per_row(a: NDArray[G]) -> NDArray[G]:
-        flat = np.broadcast_to(a, pair_shape[:-1] + a.shape[len(pair_shape) - 1 :])
-        flat = flat.reshape(n_all, *a.shape[len(pair_shape) - 1 :])
-        return flat[own][:, None]  # (rows, 1, ...)
+        extra = a.shape[len(pair_shape) - 1 :]
+        if a.shape[: len(pair_shape) - 1] != pair_shape[:-1]:
+            a = np.broadcast_to(a, pair_shape[:-1] + extra)
+        return np.take(a.reshape(n_all, *extra), own, axis=0)  # (rows, ...)
 
-    def per_pair(x: NDArray[G], fill: float | bool) -> NDArray[G]:
-        out = np.full((rows, 1, 1), fill, dtype=x.dtype)
-        out[:n_rows, 0, 0] = np.broadcast_to(x, pair_shape).reshape(n_all, k)[owner, slot]
-        return out
+    def at_rows(x: NDArray[G]) -> NDArray[G]:
+        """Pair array ``x`` (pair_shape, ...) at the rows' pairs: (rows, 1, ...)."""
+        extra = x.shape[len(pair_shape) :]
+        return np.take(x.reshape(n_all * k, *extra), sel, axis=0).reshape(rows, 1, *extra)
+
+    def planes_at_rows(x: F64) -> F64:
+        """Planes ``x`` (3, pair_shape) at the rows' pairs: (3, rows, 1)."""
+        return np.take(x.reshape(3, n_all * k), sel, axis=1).reshape(3, rows, 1)
 
     index = np.arange(rows, dtype=np.int64)
-    index[:n_rows] = n_rows + intruder
+    index[:n_rows] = np.take(row_of, intruder)
     in_use = np.zeros(rows, dtype=bool)
     in_use[:n_rows] = True
-    rows_lay = Layout(1, index=index[:, None, None], valid=in_use[:, None, None])
+    rows_lay = Layout(rows, index=index[:, None], valid=in_use[:, None])
+    vel_rows = per_row(traffic.vel_mps)
     t_rows = Traffic(
         pos_m=per_row(traffic.pos_m),
-        vel_mps=per_row(traffic.vel_mps),
+        vel_mps=vel_rows,
         acc_mps2=per_row(traffic.acc_mps2),
         cooperative=per_row(traffic.cooperative),
         address=per_row(traffic.address),
         plan_vel_mps=None if traffic.plan_vel_mps is None else per_row(traffic.plan_vel_mps),
     )
-    if range_m is None:
-        range_rows: F64 | None = None
-    else:
-        runs = np.broadcast_to(np.asarray(range_m, dtype=float), pair_shape[:-2])
-        range_rows = np.repeat(runs.reshape(-1), pair_shape[-2])[own]
-    u_rows = per_row(u_max_mps2)
-    pp_r = pair_parameters(t_rows.pos_m, t_rows.vel_mps, params, rows_lay)
-    eta_r = np.where(rows_lay.oth(t_rows.cooperative), 1.0, params.passive_factor)
-    vis_r = per_pair(visible, False)
-    pot_r = potential(pp_r, params, t_rows.vel_mps, eta_r, u_rows, vis_r, range_rows)
-    fade_r = None if fade is None else per_pair(fade, 0.0)
+    pp_r = PairParameters(
+        r=at_rows(pp.r),
+        w=at_rows(pp.w),
+        dr=at_rows(pp.dr),
+        d2=at_rows(pp.d2),
+        d=at_rows(pp.d),
+        q=at_rows(pp.q),
+        p_own=at_rows(pp.p_own),
+        p_oth=at_rows(pp.p_oth),
+        tau=at_rows(pp.tau),
+        s=at_rows(pp.s),
+        s_own_active=at_rows(pp.s_own_active),
+        offdiag=rows_lay.offdiag,
+        layout=rows_lay,
+        vel_oth=at_rows(pp.vel_oth),
+        wdw=None if pp.wdw is None else at_rows(pp.wdw),
+    )
+    v_r = PotentialValues(
+        p_all=planes_at_rows(values.p_all),
+        x=planes_at_rows(values.x),
+        terms=planes_at_rows(values.terms),
+        dominant=at_rows(values.dominant),
+        u_raw=at_rows(values.u_raw),
+        u=at_rows(values.u),
+    )
+    eta_r = at_rows(eta_scale)
+    with np.errstate(all="ignore"):
+        grad_r, normal_r = potential_gradients(pp_r, params, vel_rows, eta_r, v_r)
+    pot_r = Potential(
+        u=v_r.u,
+        u_raw=v_r.u_raw,
+        dominant=v_r.dominant,
+        grad=grad_r,
+        normal=normal_r,
+        active=v_r.u > 0.0,
+    )
+    fade_r = None if fade is None else at_rows(np.broadcast_to(fade, pair_shape))
     force_r, mode_r = _pair_forces(
         pp_r,
         pot_r,
         rows_lay,
         t_rows,
         params,
-        u_rows,
+        per_row(u_max_mps2),
         rows_lay.offdiag,
         fade_r,
-        (rows, 1, 1),
+        (rows, 1),
     )
 
     def put(values: NDArray[G], fill: float | int, dtype: type) -> NDArray[G]:
-        extra = values.shape[3:]
-        out = np.full((n_all, k, *extra), fill, dtype=dtype)
-        out[owner, slot] = values[:n_rows, 0, 0]
+        extra = values.shape[2:]
+        out = np.full((n_all * k, *extra), fill, dtype=dtype)
+        out[flat_pair] = values[:n_rows, 0]
         return out.reshape(*pair_shape, *extra)
 
     return (
@@ -436,8 +513,7 @@ def predicted_miss2(pp: PairParameters, params: LogicParams, levels: Levels | No
     levels off at its target altitude and level after (three pieces, each a quadratic in
     t, minimised in closed form). Symmetric in (i, j), bit for bit, with the truth."""
     if levels is None:
-        dw = pp.w * scale_vector(params)
-        wdw = np.einsum("...ijk,...ijk->...ij", dw, pp.w)
+        wdw = w_dw(pp, params)
         closing = (pp.q < 0.0) & (wdw > 0.0)
         with np.errstate(divide="ignore", invalid="ignore"):
             return np.where(closing, pp.d2 - pp.q * pp.q / np.where(closing, wdw, 1.0), pp.d2)
@@ -734,20 +810,15 @@ def vertical_split(
     on every cycle). Each pair's share is the same for (i, j) and (j, i) and its sense
     is odd, so two aircraft alone split in mirror image."""
     lay = avo.pairs.layout
-    pp = _level_pairs(avo.pairs, traffic.vel_mps)
     coop_oth = lay.oth(traffic.cooperative)
-    eta_scale = np.where(coop_oth, 1.0, params.passive_factor)
-    eta_scale = np.broadcast_to(eta_scale, (*traffic.pos_m.shape[:-1], lay.k))
-    # U (saturated) in level flight: the largest term (+inf inside the protection volume)
-    # capped at the limit, as in ``potential``, without the gradients.
-    terms = potential_terms(pp, params, eta_scale, range_m)
-    u_top = np.where(avo.visible, terms.max(axis=-1), 0.0)
-    u_level = np.minimum(u_top, u_max_mps2[..., :, None])
-    rx, ry = pp.r[..., 0], pp.r[..., 1]
+    r = avo.pairs.r
+    rx, ry = r[..., 0], r[..., 1]
     h2 = rx * rx + ry * ry
-    # Horizontal range rate times the range (same for (i, j) and (j, i)).
-    rdot_h = rx * pp.w[..., 0] + ry * pp.w[..., 1]
-    applies = (
+    # Horizontal range rate times the range (same for (i, j) and (j, i); the same in level
+    # flight).
+    rdot_h = rx * avo.pairs.w[..., 0] + ry * avo.pairs.w[..., 1]
+    # Every condition of a split but its potential's.
+    candidate = (
         (avo.mode != MODE_LEVEL_OFF)
         # Near horizontally (a head-on pair that the sliding forces part by more than
         # this never splits) and not parting fast (a pair that has passed).
@@ -755,9 +826,23 @@ def vertical_split(
         & (rdot_h < params.vertical_split_diverging_mps * np.sqrt(h2))
         & (coop_oth | params.vertical_split_passive)
         & traffic.cooperative[..., :, None]
-        & (np.abs(pp.r[..., 2]) < params.vertical_split_band_m)
-        & (u_level >= params.vertical_split_level * u_max_mps2[..., :, None])
+        & (np.abs(r[..., 2]) < params.vertical_split_band_m)
     )
+    if not candidate.any():
+        # No pair can weigh: nobody splits (and no sense is computed).
+        shape = traffic.pos_m.shape[:-1]
+        return np.zeros(shape), np.zeros(shape, dtype=bool)
+    pp = _level_pairs(avo.pairs, traffic.vel_mps)
+    eta_scale = np.where(coop_oth, 1.0, params.passive_factor)
+    eta_scale = np.broadcast_to(eta_scale, (*traffic.pos_m.shape[:-1], lay.k))
+    # U (saturated) in level flight: the largest term (+inf inside the protection volume)
+    # capped at the limit, as in ``potential``, without the gradients.
+    terms = potential_terms(pp, params, eta_scale, range_m)
+    # (The largest term, as ``terms.max(axis=-1)`` gives it, in fewer calls.)
+    top = np.maximum(np.maximum(terms[..., TAU], terms[..., S]), terms[..., DIST])
+    u_top = np.where(avo.visible, top, 0.0)
+    u_level = np.minimum(u_top, u_max_mps2[..., :, None])
+    applies = candidate & (u_level >= params.vertical_split_level * u_max_mps2[..., :, None])
     weight = np.where(applies, u_level, 0.0)
     # The release in level flight too, its crowds (who else threatens) included.
     fade = release(pp, pp, u_top, avo.visible, params)
@@ -829,28 +914,33 @@ def _passive_cpa_senses(traffic: Traffic, avo: Avoidance, params: LogicParams, n
 
 def _level_pairs(pp: PairParameters, vel_mps: F64) -> PairParameters:
     """``pair_parameters`` of the same positions with every vertical speed zeroed, reusing
-    what does not depend on the velocities (r, D r, d)."""
-    vh = vel_mps.copy()
-    vh[..., 2] = 0.0
-    vh_oth = pp.vel_oth.copy()
-    vh_oth[..., 2] = 0.0
-    w = vh_oth - vh[..., :, None, :]
+    what does not depend on the velocities (r, D r, d) and the horizontal parts of the
+    relative velocities (the same numbers)."""
+    w = pp.w.copy()
+    w[..., 2] = 0.0
     rx, ry = pp.r[..., 0], pp.r[..., 1]
     q = rx * w[..., 0] + ry * w[..., 1]  # r^T D w with w_z = 0
-    p_own = rx * vh[..., :, None, 0] + ry * vh[..., :, None, 1]
-    p_oth = rx * vh_oth[..., 0] + ry * vh_oth[..., 1]
+    p_own = rx * vel_mps[..., :, None, 0] + ry * vel_mps[..., :, None, 1]
+    p_oth = rx * pp.vel_oth[..., 0] + ry * pp.vel_oth[..., 1]
     offdiag = pp.offdiag
     with np.errstate(all="ignore"):
         tau = np.where((q < 0.0) & offdiag, -pp.d2 / q, np.inf)
         s_own = np.where((p_own > 0.0) & offdiag, pp.d2 / p_own, np.inf)
         s_oth = np.where((p_oth < 0.0) & offdiag, -pp.d2 / p_oth, np.inf)
-    return replace(
-        pp,
+    return PairParameters(
+        r=pp.r,
         w=w,
+        dr=pp.dr,
+        d2=pp.d2,
+        d=pp.d,
         q=q,
         p_own=p_own,
         p_oth=p_oth,
         tau=tau,
         s=np.minimum(s_own, s_oth),
         s_own_active=s_own <= s_oth,
+        offdiag=offdiag,
+        layout=pp.layout,
+        vel_oth=pp.vel_oth,
+        wdw=None,  # that of the level velocities, if asked for
     )
