@@ -102,8 +102,21 @@ def passive_pairs(draw: st.DrawFn) -> Traffic:
     )
 
 
+# Found by the property below (a random seed of the README's test command): a passive
+# intruder 0.75 NM away, 7 s before the closest approach; the flee share, away from where
+# the intruder is, pointed towards where it will be.
+FLEE_TOWARDS_THE_MISS = Traffic(
+    pos_m=np.array([[0.0, 0.0, 10000.0], [-1389.0, 0.0, 10057.0]]),
+    vel_mps=np.array([[0.0, 128.61111111, 0.0], [183.34578772, 87.61746364, 0.0]]),
+    acc_mps2=np.zeros((2, 3)),
+    cooperative=np.array([True, False]),
+    address=np.array([1, 2]),
+)
+
+
 @settings(max_examples=500, deadline=None)
 @given(passive_pairs(), st.sampled_from([0.0, 0.3]))
+@example(FLEE_TOWARDS_THE_MISS, 0.3)
 def test_passive_by_miss_never_reduces_the_predicted_miss(t: Traffic, blend: float) -> None:
     """Against a passive intruder the horizontal force has no component towards where
     the intruder will be at the closest point of approach (full responsibility)."""

@@ -32,7 +32,7 @@ from acas_fdm.logic.field import (
     w_dw,
 )
 from acas_fdm.logic.pairs import G, Layout, dense
-from acas_fdm.logic.params import FleeBy, LevelOff, LogicParams, Resolver, Saturation
+from acas_fdm.logic.params import FleeBy, LevelOff, LogicParams, Resolver, Saturation, SignBy
 from acas_fdm.logic.sliding import (
     MODE_LEVEL_OFF,
     MODE_NONE,
@@ -406,7 +406,12 @@ def _pair_forces(
                 angle = angle[..., :1, :1]  # one angle for all pairs: its cosine broadcasts
             c, s = np.cos(angle)[..., None], np.sin(angle)[..., None]
             horizontal = (mode != MODE_LEVEL_OFF)[..., None]
+            slide = unit
             unit = np.where(horizontal, c * unit + s * flee, unit)
+            if (
+                params.sign_by is SignBy.MISS or params.passive_by_miss
+            ) and not params.passive_miss_by_plan:
+                unit = _not_towards_the_miss(unit, slide, pp, lay, traffic, params, horizontal)
     magnitude = pot.u
     if params.resolver is Resolver.SFF and params.level_off is LevelOff.VERTICAL:
         # Cap per cycle: a level-off force never exceeds what cancels the vertical
@@ -423,6 +428,42 @@ def _pair_forces(
         magnitude = magnitude * fade
     pair_force = np.where(avoiding[..., None], unit * magnitude[..., None], 0.0)
     return pair_force, np.where(avoiding, mode, MODE_NONE)
+
+
+def _not_towards_the_miss(
+    unit: F64, slide: F64, pp: PairParameters, lay: Layout, traffic: Traffic,
+    params: LogicParams, horizontal: B,
+) -> F64:  # fmt: skip
+    """Full responsibility kept by the flee share: where a pair signed by the predicted miss
+    (``passive_by_miss``: the passive intruders; ``sign_by = "miss"``: every pair) has a
+    blended direction with a component towards where the intruder will be at the
+    horizontal closest point of approach (the sliding part never has: its side is chosen
+    so), that component is removed and the direction renormalised (the sliding direction
+    itself if nothing is left). Deep inside the protection volume, 7 s before the closest
+    approach, the flee share away from the intruder's present position can point towards
+    its position at the closest approach (the property test found it). Odd in (i, j) as
+    the rest: ``m`` and the direction both change sign."""
+    rx, ry, wx, wy = pp.r[..., 0], pp.r[..., 1], pp.w[..., 0], pp.w[..., 1]
+    ww = wx * wx + wy * wy
+    t_cpa = np.maximum(-(rx * wx + ry * wy) / np.where(ww > 1e-12, ww, 1.0), 0.0)
+    mx, my = rx + wx * t_cpa, ry + wy * t_cpa  # j relative to i at the CPA
+    m_norm = np.sqrt(mx * mx + my * my)
+    safe = np.where(m_norm > 1.0, m_norm, 1.0)
+    mx, my = mx / safe, my / safe
+    along = unit[..., 0] * mx + unit[..., 1] * my
+    by_miss = np.ones(along.shape, dtype=bool)
+    if params.sign_by is not SignBy.MISS:
+        by_miss = np.broadcast_to(~lay.oth(traffic.cooperative), along.shape)
+    fix = horizontal[..., 0] & by_miss & (along > 0.0) & (m_norm > 1.0)
+    if not fix.any():
+        return unit
+    px, py = unit[..., 0] - along * mx, unit[..., 1] - along * my
+    p_norm = np.sqrt(px * px + py * py)
+    ok = p_norm > 1e-9
+    scale = np.where(ok, 1.0 / np.where(ok, p_norm, 1.0), 0.0)
+    fixed = np.stack([px * scale, py * scale, np.zeros(along.shape)], axis=-1)
+    fixed = np.where(ok[..., None], fixed, slide)
+    return np.where(fix[..., None], fixed, unit)
 
 
 # Below this vertical speed an aircraft counts as level (no levelling off to predict).
