@@ -16,7 +16,7 @@ from test_logic_properties import TIED
 
 from acas_fdm.logic.params import LogicParams, SignBy
 from acas_fdm.logic.resolve import Plan, Traffic, avoidance, commands, release_fade, vertical_band
-from acas_fdm.logic.sliding import MODE_HORIZONTAL
+from acas_fdm.logic.sliding import MODE_HORIZONTAL, STATIC_W2
 from acas_fdm.units import FT, KT, NM
 
 # The options one at a time: the release, alone or not, over the logic without it.
@@ -126,7 +126,7 @@ def test_passive_by_miss_never_reduces_the_predicted_miss(t: Traffic, blend: flo
     assume(avo.mode[0, 1] == MODE_HORIZONTAL and np.linalg.norm(f) > 0.0)
     r = t.pos_m[1, :2] - t.pos_m[0, :2]
     w = t.vel_mps[1, :2] - t.vel_mps[0, :2]
-    tc = max(-float(r @ w) / float(w @ w), 0.0) if float(w @ w) > 1e-9 else 0.0
+    tc = max(-float(r @ w) / float(w @ w), 0.0) if float(w @ w) > STATIC_W2 else 0.0
     m = r + w * tc
     assert float(f[:2] @ -m) >= -1e-9 * np.linalg.norm(f) * np.linalg.norm(m)
 

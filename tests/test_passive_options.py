@@ -8,12 +8,12 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from hypothesis import assume, given, settings
+from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
 from acas_fdm.logic.params import LogicParams
 from acas_fdm.logic.resolve import Plan, Traffic, avoidance, commands, vertical_split
-from acas_fdm.logic.sliding import MODE_HORIZONTAL
+from acas_fdm.logic.sliding import MODE_HORIZONTAL, STATIC_W2
 from acas_fdm.units import FPM, FT, KT, NM
 
 PARAMS = LogicParams()
@@ -51,8 +51,29 @@ def three(draw: st.DrawFn) -> tuple[Traffic, np.ndarray]:
     return t, plan
 
 
+# Found by the property below (a random seed): a passive intruder 2 NM away whose pair's
+# flee share is kept off the predicted miss; with the plan's miss it must be kept off it too.
+FLEE_KEPT_OFF_THE_MISS = (
+    Traffic(
+        pos_m=np.array([[0.0, 0.0, 10000.0], [0.0, 2025.625, 10000.0], [3704.0, 0.0, 10175.0]]),
+        vel_mps=np.array(
+            [
+                [0.0, 128.61111111, 0.0],
+                [162.35232013, -86.9524141, 0.0],
+                [108.22251832, 69.48887989, 0.0],
+            ]
+        ),
+        acc_mps2=np.zeros((3, 3)),
+        cooperative=np.array([True, True, False]),
+        address=np.array([1, 2, 3]),
+    ),
+    np.zeros((3, 3)),
+)
+
+
 @settings(max_examples=300, deadline=None)
 @given(three())
+@example(FLEE_KEPT_OFF_THE_MISS)
 def test_plan_miss_is_the_present_one_when_flying_the_plan(
     case: tuple[Traffic, np.ndarray],
 ) -> None:
@@ -89,8 +110,35 @@ def converging(draw: st.DrawFn) -> tuple[Traffic, np.ndarray]:
     return replace(t, pos_m=pos), plan
 
 
+# Found by the property below (a random seed): the own plan's velocity and the intruder's
+# differ by 1.5e-5 m/s; the closest approach of that "relative motion" was 8 years ahead.
+STATIC_BY_PLAN = (
+    Traffic(
+        pos_m=np.array(
+            [
+                [0.0, 0.0, 10000.0],
+                [0.0, 1852.0, 10000.0],
+                [-3987.99350869, -12760.61660766, 10000.0],
+            ]
+        ),
+        vel_mps=np.array(
+            [
+                [-97.3332098, -84.0658323, 0.0],
+                [0.0, 128.611111, 0.0],
+                [1.53316392e-05, 128.611111, 0.0],
+            ]
+        ),
+        acc_mps2=np.zeros((3, 3)),
+        cooperative=np.array([True, True, False]),
+        address=np.array([1, 2, 3]),
+    ),
+    np.array([[0.0, 128.611111, 0.0]] * 3),
+)
+
+
 @settings(max_examples=300, deadline=None)
 @given(converging())
+@example(STATIC_BY_PLAN)
 def test_plan_miss_never_moves_towards_the_plans_closest_approach(
     case: tuple[Traffic, np.ndarray],
 ) -> None:
@@ -104,7 +152,7 @@ def test_plan_miss_never_moves_towards_the_plans_closest_approach(
     assume(avo.mode[0, 2] == MODE_HORIZONTAL and np.linalg.norm(f) > 0.0)
     r = t.pos_m[2, :2] - t.pos_m[0, :2]
     w = t.vel_mps[2, :2] - plan[0, :2]
-    tc = max(-float(r @ w) / float(w @ w), 0.0) if float(w @ w) > 1e-9 else 0.0
+    tc = max(-float(r @ w) / float(w @ w), 0.0) if float(w @ w) > STATIC_W2 else 0.0
     m = r + w * tc
     assert float(f[:2] @ -m) >= -1e-9 * np.linalg.norm(f) * np.linalg.norm(m)
 

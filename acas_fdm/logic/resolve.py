@@ -37,6 +37,7 @@ from acas_fdm.logic.sliding import (
     MODE_LEVEL_OFF,
     MODE_NONE,
     MODE_REPULSIVE,
+    STATIC_W2,
     sliding_directions,
     split_senses,
 )
@@ -408,9 +409,7 @@ def _pair_forces(
             horizontal = (mode != MODE_LEVEL_OFF)[..., None]
             slide = unit
             unit = np.where(horizontal, c * unit + s * flee, unit)
-            if (
-                params.sign_by is SignBy.MISS or params.passive_by_miss
-            ) and not params.passive_miss_by_plan:
+            if params.sign_by is SignBy.MISS or params.passive_by_miss:
                 unit = _not_towards_the_miss(unit, slide, pp, lay, traffic, params, horizontal)
     magnitude = pot.u
     if params.resolver is Resolver.SFF and params.level_off is LevelOff.VERTICAL:
@@ -442,10 +441,16 @@ def _not_towards_the_miss(
     itself if nothing is left). Deep inside the protection volume, 7 s before the closest
     approach, the flee share away from the intruder's present position can point towards
     its position at the closest approach (the property test found it). Odd in (i, j) as
-    the rest: ``m`` and the direction both change sign."""
-    rx, ry, wx, wy = pp.r[..., 0], pp.r[..., 1], pp.w[..., 0], pp.w[..., 1]
+    the rest: ``m`` and the direction both change sign. With ``passive_miss_by_plan`` the
+    miss against a passive intruder is the own plan's, as its side is."""
+    w = pp.w
+    if params.passive_miss_by_plan and traffic.plan_vel_mps is not None:
+        coop = lay.oth(traffic.cooperative)[..., None]
+        w = np.where(coop, w, pp.vel_oth - traffic.plan_vel_mps[..., :, None, :])
+    rx, ry, wx, wy = pp.r[..., 0], pp.r[..., 1], w[..., 0], w[..., 1]
     ww = wx * wx + wy * wy
-    t_cpa = np.maximum(-(rx * wx + ry * wy) / np.where(ww > 1e-12, ww, 1.0), 0.0)
+    moving = ww > STATIC_W2
+    t_cpa = np.where(moving, np.maximum(-(rx * wx + ry * wy) / np.where(moving, ww, 1.0), 0.0), 0.0)
     mx, my = rx + wx * t_cpa, ry + wy * t_cpa  # j relative to i at the CPA
     m_norm = np.sqrt(mx * mx + my * my)
     safe = np.where(m_norm > 1.0, m_norm, 1.0)

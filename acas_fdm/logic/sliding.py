@@ -271,6 +271,11 @@ def sliding_directions(
     return Directions(unit=unit, mode=mode.astype(np.int64), level_speed_mps=level_speed)
 
 
+# A pair whose horizontal relative speed is under 1 mm/s is static: its closest approach is
+# now (a CPA time of r.w / |w|^2 would be hundreds of years ahead, and its position rounding).
+STATIC_W2 = 1e-6
+
+
 def _miss_signs(l_hat: F64, r: F64, w: F64, tie_sign: F64, params: LogicParams) -> tuple[F64, B]:
     """(N, N) sign of ``l`` that moves own aircraft i away from where j will be, relative
     to i, at their horizontal closest point of approach (straight-line prediction; now if
@@ -280,7 +285,8 @@ def _miss_signs(l_hat: F64, r: F64, w: F64, tie_sign: F64, params: LogicParams) 
     # w: v_j - v_i
     rx, ry, wx, wy = r[..., 0], r[..., 1], w[..., 0], w[..., 1]
     ww = wx * wx + wy * wy
-    t_cpa = np.maximum(-(rx * wx + ry * wy) / np.where(ww > 1e-12, ww, 1.0), 0.0)
+    moving = ww > STATIC_W2
+    t_cpa = np.where(moving, np.maximum(-(rx * wx + ry * wy) / np.where(moving, ww, 1.0), 0.0), 0.0)
     mx, my = rx + wx * t_cpa, ry + wy * t_cpa  # j relative to i at the CPA
     m_norm = np.sqrt(mx * mx + my * my)
     # Away from j's predicted position: along -m.
