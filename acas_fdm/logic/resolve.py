@@ -37,7 +37,7 @@ from acas_fdm.logic.sliding import (
     MODE_LEVEL_OFF,
     MODE_NONE,
     MODE_REPULSIVE,
-    STATIC_W2,
+    cpa_offset,
     sliding_directions,
     split_senses,
 )
@@ -447,11 +447,7 @@ def _not_towards_the_miss(
     if params.passive_miss_by_plan and traffic.plan_vel_mps is not None:
         coop = lay.oth(traffic.cooperative)[..., None]
         w = np.where(coop, w, pp.vel_oth - traffic.plan_vel_mps[..., :, None, :])
-    rx, ry, wx, wy = pp.r[..., 0], pp.r[..., 1], w[..., 0], w[..., 1]
-    ww = wx * wx + wy * wy
-    moving = ww > STATIC_W2
-    t_cpa = np.where(moving, np.maximum(-(rx * wx + ry * wy) / np.where(moving, ww, 1.0), 0.0), 0.0)
-    mx, my = rx + wx * t_cpa, ry + wy * t_cpa  # j relative to i at the CPA
+    mx, my = cpa_offset(pp.r, w)  # j relative to i at the CPA
     m_norm = np.sqrt(mx * mx + my * my)
     safe = np.where(m_norm > 1.0, m_norm, 1.0)
     mx, my = mx / safe, my / safe

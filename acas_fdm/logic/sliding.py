@@ -276,18 +276,23 @@ def sliding_directions(
 STATIC_W2 = 1e-6
 
 
+def cpa_offset(r: F64, w: F64) -> tuple[F64, F64]:
+    """(x, y) of where j will be relative to i at their horizontal closest point of approach
+    (straight lines, ``r = x_j - x_i``, ``w = v_j - v_i``; now if they are parting or static)."""
+    rx, ry, wx, wy = r[..., 0], r[..., 1], w[..., 0], w[..., 1]
+    ww = wx * wx + wy * wy
+    moving = ww > STATIC_W2
+    t_cpa = np.where(moving, np.maximum(-(rx * wx + ry * wy) / np.where(moving, ww, 1.0), 0.0), 0.0)
+    return rx + wx * t_cpa, ry + wy * t_cpa
+
+
 def _miss_signs(l_hat: F64, r: F64, w: F64, tie_sign: F64, params: LogicParams) -> tuple[F64, B]:
     """(N, N) sign of ``l`` that moves own aircraft i away from where j will be, relative
     to i, at their horizontal closest point of approach (straight-line prediction; now if
     they are parting), and where that is a tie (the predicted miss is within
     ``tie_tolerance`` of along the line of ``l``'s normal, or under a metre): there the
     tie-break ``tie_sign`` decides. Odd in (i, j): ``m`` and ``l`` both change sign."""
-    # w: v_j - v_i
-    rx, ry, wx, wy = r[..., 0], r[..., 1], w[..., 0], w[..., 1]
-    ww = wx * wx + wy * wy
-    moving = ww > STATIC_W2
-    t_cpa = np.where(moving, np.maximum(-(rx * wx + ry * wy) / np.where(moving, ww, 1.0), 0.0), 0.0)
-    mx, my = rx + wx * t_cpa, ry + wy * t_cpa  # j relative to i at the CPA
+    mx, my = cpa_offset(r, w)  # j relative to i at the CPA (w: v_j - v_i)
     m_norm = np.sqrt(mx * mx + my * my)
     # Away from j's predicted position: along -m.
     proj = -(l_hat[..., 0] * mx + l_hat[..., 1] * my)
