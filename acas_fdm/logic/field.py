@@ -107,6 +107,14 @@ def scale_vector(params: LogicParams) -> F64:
     return _constants(params)[1]
 
 
+def dot3(ax: F64, ay: F64, az: F64, bx: F64, by: F64, bz: F64) -> F64:
+    """``a . b`` of 3-vectors given by their components, bit for bit the numbers of
+    ``np.einsum("...k,...k->...", a, b)`` on vectors contiguous along k (as the pair
+    arrays are): its two-lane loop sums ``(a_x b_x + a_z b_z) + a_y b_y`` onto a 0.0
+    (which makes a -0.0 +0.0)."""
+    return ((ax * bx + az * bz) + ay * by) + 0.0
+
+
 def w_dw(pp: PairParameters, params: LogicParams) -> F64:
     """(..., N, K) w^T D w of every pair (``pp.wdw`` if it was computed with them)."""
     if pp.wdw is not None:
@@ -138,15 +146,17 @@ def pair_parameters(
     r = pos_oth - pos_m[..., :, None, :]
     w = vel_oth - vel_mps[..., :, None, :]
     dr = r * dvec
-    d2 = np.einsum("...ijk,...ijk->...ij", dr, r)
+    # The dot products by components (``dot3``: einsum's numbers, fewer calls); D r is
+    # (r_x, r_y, rho^2 r_z) exactly, as is D w.
+    rx, ry, rz, drz = r[..., 0], r[..., 1], r[..., 2], dr[..., 2]
+    wx, wy, wz = w[..., 0], w[..., 1], w[..., 2]
+    d2 = dot3(rx, ry, drz, rx, ry, rz)
     d = np.sqrt(d2)
-    q = np.einsum("...ijk,...ijk->...ij", dr, w)
-    p_own = np.einsum("...ijk,...ik->...ij", dr, vel_mps)
-    if perceived is None and lay.dense:
-        p_oth = lay.dot_oth(dr, vel_mps)
-    else:  # (sparse: ``vel_oth`` is the layout's ``oth3(vel_mps)``, as ``dot_oth`` reads it)
-        p_oth = np.einsum("...ijk,...ijk->...ij", dr, vel_oth)
-    wdw = np.einsum("...ijk,...ijk->...ij", w * dvec, w)
+    q = dot3(rx, ry, drz, wx, wy, wz)
+    vx, vy, vz = vel_mps[..., :, None, 0], vel_mps[..., :, None, 1], vel_mps[..., :, None, 2]
+    p_own = dot3(rx, ry, drz, vx, vy, vz)
+    p_oth = dot3(rx, ry, drz, vel_oth[..., 0], vel_oth[..., 1], vel_oth[..., 2])
+    wdw = dot3(wx, wy, wz * dvec[2], wx, wy, wz)
     with np.errstate(all="ignore"):
         tau = np.where((q < 0.0) & offdiag, -d2 / q, np.inf)
         s_own = np.where((p_own > 0.0) & offdiag, d2 / p_own, np.inf)
@@ -219,10 +229,18 @@ def potential_terms(
     volume, 0 beyond the threshold. ``eta_scale`` (N, N) multiplies eta per pair (the
     passive factor); ``range_m`` the detection range of each run of a batch (default
     ``params.range_m``). (A view of the planes :func:`_potential_terms` computes.)"""
+    return np.moveaxis(potential_term_planes(pp, params, eta_scale, range_m), 0, -1)
+
+
+def potential_term_planes(
+    pp: PairParameters, params: LogicParams, eta_scale: F64, range_m: F64 | None = None
+) -> F64:
+    """The planes (3, ..., N, K) of :func:`potential_terms` (``eta_scale`` may be any shape
+    that broadcasts against the pair arrays, with as many axes)."""
     k = pair_ratio(params, range_m)
     x = planes(pp) / _per_plane(minima(params), pp.d.ndim)
     with np.errstate(divide="ignore", invalid="ignore"):
-        return np.moveaxis(_potential_terms(x, pp, k, eta_scale, etas(params)), 0, -1)
+        return _potential_terms(x, pp, k, eta_scale, etas(params))
 
 
 def _potential_terms(x: F64, pp: PairParameters, k: float | F64, eta_scale: F64, eta_p: F64) -> F64:

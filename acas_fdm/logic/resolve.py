@@ -27,7 +27,7 @@ from acas_fdm.logic.field import (
     pair_parameters,
     potential,
     potential_gradients,
-    potential_terms,
+    potential_term_planes,
     potential_values,
     w_dw,
 )
@@ -265,10 +265,6 @@ def _avoiding_pairs_only(
         extra = x.shape[len(pair_shape) :]
         return np.take(x.reshape(n_all * k, *extra), sel, axis=0).reshape(rows, 1, *extra)
 
-    def planes_at_rows(x: F64) -> F64:
-        """Planes ``x`` (3, pair_shape) at the rows' pairs: (3, rows, 1)."""
-        return np.take(x.reshape(3, n_all * k), sel, axis=1).reshape(3, rows, 1)
-
     index = np.arange(rows, dtype=np.int64)
     index[:n_rows] = np.take(row_of, intruder)
     in_use = np.zeros(rows, dtype=bool)
@@ -283,32 +279,45 @@ def _avoiding_pairs_only(
         address=per_row(traffic.address),
         plan_vel_mps=None if traffic.plan_vel_mps is None else per_row(traffic.plan_vel_mps),
     )
+    # The float pair scalars and planes, read at the rows' pairs with one gather (each a
+    # contiguous (rows, 1) plane of the result).
+    scalars = [pp.d2, pp.q, pp.p_own, pp.p_oth, values.u_raw, values.u, eta_scale]
+    if pp.wdw is not None:
+        scalars.append(pp.wdw)
+    if fade is not None:
+        scalars.append(np.broadcast_to(fade, pair_shape))
+    parts = [*values.p_all, *values.x, *values.terms, *scalars]
+    got = np.take(np.stack(parts).reshape(len(parts), n_all * k), sel, axis=1)
+    got = got.reshape(len(parts), rows, 1)
+    p_all_r, x_r, terms_r = got[0:3], got[3:6], got[6:9]
+    d2_r, q_r, p_own_r, p_oth_r, u_raw_r, u_r, eta_r = got[9:16]
+    wdw_r = None if pp.wdw is None else got[16]
+    fade_r = None if fade is None else got[-1]
     pp_r = PairParameters(
         r=at_rows(pp.r),
         w=at_rows(pp.w),
         dr=at_rows(pp.dr),
-        d2=at_rows(pp.d2),
-        d=at_rows(pp.d),
-        q=at_rows(pp.q),
-        p_own=at_rows(pp.p_own),
-        p_oth=at_rows(pp.p_oth),
-        tau=at_rows(pp.tau),
-        s=at_rows(pp.s),
+        d2=d2_r,
+        d=p_all_r[DIST],  # (the planes hold tau, s, d themselves)
+        q=q_r,
+        p_own=p_own_r,
+        p_oth=p_oth_r,
+        tau=p_all_r[TAU],
+        s=p_all_r[S],
         s_own_active=at_rows(pp.s_own_active),
         offdiag=rows_lay.offdiag,
         layout=rows_lay,
         vel_oth=at_rows(pp.vel_oth),
-        wdw=None if pp.wdw is None else at_rows(pp.wdw),
+        wdw=wdw_r,
     )
     v_r = PotentialValues(
-        p_all=planes_at_rows(values.p_all),
-        x=planes_at_rows(values.x),
-        terms=planes_at_rows(values.terms),
+        p_all=p_all_r,
+        x=x_r,
+        terms=terms_r,
         dominant=at_rows(values.dominant),
-        u_raw=at_rows(values.u_raw),
-        u=at_rows(values.u),
+        u_raw=u_raw_r,
+        u=u_r,
     )
-    eta_r = at_rows(eta_scale)
     with np.errstate(all="ignore"):
         grad_r, normal_r = potential_gradients(pp_r, params, vel_rows, eta_r, v_r)
     pot_r = Potential(
@@ -319,7 +328,6 @@ def _avoiding_pairs_only(
         normal=normal_r,
         active=v_r.u > 0.0,
     )
-    fade_r = None if fade is None else at_rows(np.broadcast_to(fade, pair_shape))
     force_r, mode_r = _pair_forces(
         pp_r,
         pot_r,
@@ -332,17 +340,18 @@ def _avoiding_pairs_only(
         (rows, 1),
     )
 
-    def put(values: NDArray[G], fill: float | int, dtype: type) -> NDArray[G]:
+    def put(values: NDArray[G], dtype: type) -> NDArray[G]:
         extra = values.shape[2:]
-        out = np.full((n_all * k, *extra), fill, dtype=dtype)
+        out = np.zeros((n_all * k, *extra), dtype=dtype)  # (0 is MODE_NONE too)
         out[flat_pair] = values[:n_rows, 0]
         return out.reshape(*pair_shape, *extra)
 
+    assert MODE_NONE == 0
     return (
-        put(force_r, 0.0, np.float64),
-        put(mode_r, MODE_NONE, np.int64),
-        put(pot_r.normal, 0.0, np.float64),
-        put(pot_r.grad, 0.0, np.float64),
+        put(force_r, np.float64),
+        put(mode_r, np.int64),
+        put(pot_r.normal, np.float64),
+        put(pot_r.grad, np.float64),
     )
 
 
@@ -875,16 +884,21 @@ def vertical_split(
         shape = traffic.pos_m.shape[:-1]
         return np.zeros(shape), np.zeros(shape, dtype=bool)
     pp = _level_pairs(avo.pairs, traffic.vel_mps)
+    # (..., N, K), or (..., 1, N) in the dense layout: it broadcasts against the planes.
     eta_scale = np.where(coop_oth, 1.0, params.passive_factor)
-    eta_scale = np.broadcast_to(eta_scale, (*traffic.pos_m.shape[:-1], lay.k))
     # U (saturated) in level flight: the largest term (+inf inside the protection volume)
     # capped at the limit, as in ``potential``, without the gradients.
-    terms = potential_terms(pp, params, eta_scale, range_m)
-    # (The largest term, as ``terms.max(axis=-1)`` gives it, in fewer calls.)
-    top = np.maximum(np.maximum(terms[..., TAU], terms[..., S]), terms[..., DIST])
+    terms = potential_term_planes(pp, params, eta_scale, range_m)
+    # (The largest term, as ``terms.max(axis=0)`` gives it, in fewer calls.)
+    top = np.maximum(np.maximum(terms[TAU], terms[S]), terms[DIST])
     u_top = np.where(avo.visible, top, 0.0)
-    u_level = np.minimum(u_top, u_max_mps2[..., :, None])
-    applies = candidate & (u_level >= params.vertical_split_level * u_max_mps2[..., :, None])
+    u_cap = u_max_mps2[..., :, None]
+    u_level = np.minimum(u_top, u_cap)
+    applies = candidate & (u_level >= params.vertical_split_level * u_cap)
+    if not applies.any():
+        # No pair weighs: nobody splits (``total`` would be 0 everywhere).
+        shape = traffic.pos_m.shape[:-1]
+        return np.zeros(shape), np.zeros(shape, dtype=bool)
     weight = np.where(applies, u_level, 0.0)
     # The release in level flight too, its crowds (who else threatens) included.
     fade = release(pp, pp, u_top, avo.visible, params)
@@ -961,7 +975,8 @@ def _level_pairs(pp: PairParameters, vel_mps: F64) -> PairParameters:
     w = pp.w.copy()
     w[..., 2] = 0.0
     rx, ry = pp.r[..., 0], pp.r[..., 1]
-    q = rx * w[..., 0] + ry * w[..., 1]  # r^T D w with w_z = 0
+    wx, wy = w[..., 0], w[..., 1]
+    q = rx * wx + ry * wy  # r^T D w with w_z = 0
     p_own = rx * vel_mps[..., :, None, 0] + ry * vel_mps[..., :, None, 1]
     p_oth = rx * pp.vel_oth[..., 0] + ry * pp.vel_oth[..., 1]
     offdiag = pp.offdiag
@@ -984,5 +999,6 @@ def _level_pairs(pp: PairParameters, vel_mps: F64) -> PairParameters:
         offdiag=offdiag,
         layout=pp.layout,
         vel_oth=pp.vel_oth,
-        wdw=None,  # that of the level velocities, if asked for
+        # w^T D w of the level velocities (``w_dw``'s numbers: its z term is +0 here).
+        wdw=wx * wx + wy * wy,
     )
