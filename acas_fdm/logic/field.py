@@ -428,16 +428,19 @@ def potential_gradients(
     def dominating(a: F64) -> F64:
         return np.take(a.reshape(-1, 3), at, axis=0).reshape(*dom.shape, 3)
 
-    # Where a guarded denominator still overflowed, fall back on the distance gradient.
-    ok_p = np.take(ok, at).reshape(*dom.shape, 1)
-    g_p = np.where(ok_p, dominating(grads), grads[..., DIST, :])
+    if ok.all():  # (the usual case: the dominating term's rows as they are)
+        g_p, normal = dominating(grads), dominating(units)
+    else:
+        # Where a guarded denominator still overflowed, fall back on the distance gradient.
+        ok_p = np.take(ok, at).reshape(*dom.shape, 1)
+        g_p = np.where(ok_p, dominating(grads), grads[..., DIST, :])
+        normal = np.where(ok_p, dominating(units), units[..., DIST, :])
     # dU/dp < 0 everywhere in the reaction volume: grad U points along -grad p.
     p = _pick(dom, v.p_all)
     p0 = p0_all[dom]
     eta = eta_p[dom] * eta_scale
     du_dp = np.where(p > p0, -eta * p0 / (p - p0) ** 2, np.nan)
     grad = du_dp[..., None] * g_p
-    normal = np.where(ok_p, dominating(units), units[..., DIST, :])
     if params.normal_blend > 0.0:
         normal = _blended_normal(normal, v.terms, v.x, units, ok, params.normal_blend)
     return grad, normal
@@ -461,18 +464,22 @@ def _blended_normal(normal: F64, terms: F64, x: F64, units: F64, ok: B, blend: f
     gradient, alone, jumps there (a sign decided at a threshold, and chatter in flight);
     the blend is continuous. Weights are symmetric in (i, j) and each term's normal is
     odd, so the pair's normals stay exact negations."""
-    inside = (x <= 1.0).any(axis=0)
-    x_min = np.min(x, axis=0)
-    u_top = np.max(np.where(np.isfinite(terms), terms, 0.0), axis=0)
+    # (The reductions over the three planes as two binary operations each: the same.)
+    le = x <= 1.0
+    inside = le[TAU] | le[S] | le[DIST]
+    x_min = np.minimum(np.minimum(x[TAU], x[S]), x[DIST])
+    fin = np.where(np.isfinite(terms), terms, 0.0)
+    u_top = np.maximum(np.maximum(fin[TAU], fin[S]), fin[DIST])
     with np.errstate(all="ignore"):
         w_in = 1.0 - (x - x_min) / (blend * x_min)
         w_out = np.where(u_top > 0.0, 1.0 - (u_top - terms) / (blend * u_top), 0.0)
     w = np.clip(np.where(inside, w_in, w_out), 0.0, 1.0)
     w = np.where(np.isfinite(w), w, 0.0)
-    shares = np.where(ok[..., None], units, 0.0)  # (..., term, xyz)
-    part = np.moveaxis(w, 0, -1)[..., None] * shares
+    shares = units if ok.all() else np.where(ok[..., None], units, 0.0)  # (..., term, xyz)
     # Summed term by term from 0, as one term's share after another.
-    total = 0.0 + part[..., TAU, :] + part[..., S, :] + part[..., DIST, :]
+    total = 0.0 + w[TAU][..., None] * shares[..., TAU, :]
+    total = total + w[S][..., None] * shares[..., S, :]
+    total = total + w[DIST][..., None] * shares[..., DIST, :]
     tx, ty, tz = total[..., 0], total[..., 1], total[..., 2]
     norm = np.sqrt(tx * tx + ty * ty + tz * tz)[..., None]
     # Opposed normals cancelling (or no weight at all): keep the dominating one.

@@ -879,29 +879,188 @@ def vertical_split(
         & traffic.cooperative[..., :, None]
         & (np.abs(r[..., 2]) < params.vertical_split_band_m)
     )
+    shape = traffic.pos_m.shape[:-1]
     if not candidate.any():
         # No pair can weigh: nobody splits (and no sense is computed).
-        shape = traffic.pos_m.shape[:-1]
         return np.zeros(shape), np.zeros(shape, dtype=bool)
-    pp = _level_pairs(avo.pairs, traffic.vel_mps)
-    # (..., N, K), or (..., 1, N) in the dense layout: it broadcasts against the planes.
+    # Only the candidates can weigh, and what they weigh reads the rows of their two
+    # aircraft only (each aircraft's crowd of level-flight threats): the rest is computed
+    # on those rows alone (each a one-aircraft run of the layout's K slots, the same
+    # numbers as in the whole layout), the others do not split.
+    rows = _split_rows(traffic, avo, candidate, coop_oth, u_max_mps2, range_m, params)
+    sense_r, total_r = _split_of_rows(rows, params)
+    n_all = math.prod(shape)
+    sense = np.zeros(n_all)
+    sense[rows.aircraft] = sense_r.reshape(-1)
+    total = np.zeros(n_all)
+    total[rows.aircraft] = total_r.reshape(-1)
+    return sense.reshape(shape), (total > 0.0).reshape(shape)
+
+
+@dataclass(frozen=True, slots=True)
+class _SplitRows:
+    """The rows (aircraft) of the layout that the vertical split reads: the two aircraft
+    of every candidate pair, each as a one-aircraft run (rows, 1) of its K slots; the
+    slots' intruders (``pairs.layout``) point at these rows (correctly at the candidates,
+    whose two aircraft are both here; at row 0 for an intruder that is not)."""
+
+    aircraft: I64  # (rows,) flat index (over the batch) of each row's aircraft
+    traffic: Traffic  # (rows, 1, ...)
+    pairs: PairParameters  # (rows, 1, K, ...)
+    visible: B  # (rows, 1, K)
+    candidate: B  # (rows, 1, K)
+    coop_oth: B  # (rows, 1, K)
+    u_max_mps2: F64  # (rows, 1)
+    range_m: F64 | None  # (rows,) each row's run's detection range
+
+
+def _split_rows(
+    traffic: Traffic,
+    avo: Avoidance,
+    candidate: B,
+    coop_oth: B,
+    u_max_mps2: F64,
+    range_m: F64 | None,
+    params: LogicParams,
+) -> _SplitRows:
+    """The :class:`_SplitRows` of the ``candidate`` pairs: only what the split reads (the
+    pair parameters that do not depend on the vertical speeds, the level pairs' own are
+    computed from them; the rest where ``split_passive_by_cpa`` reads it)."""
+    pp, lay = avo.pairs, avo.pairs.layout
+    pair_shape = candidate.shape  # (..., N, K)
+    n, k = lay.n, pair_shape[-1]
+    n_all = math.prod(pair_shape[:-1])
+    (cand,) = np.nonzero(candidate.reshape(-1))
+    owner = cand // k
+    if lay.index is None:  # dense: slot k holds aircraft k of the run
+        intruder = owner // n * n + cand % k
+    else:
+        intruder = np.take(lay.index, cand)
+    mark = np.zeros(n_all, dtype=bool)
+    mark[owner] = True
+    mark[intruder] = True
+    aircraft = np.flatnonzero(mark)
+    m = len(aircraft)
+    row_of = np.zeros(n_all, dtype=np.int64)
+    row_of[aircraft] = np.arange(m, dtype=np.int64)
+
+    def take_rows(a: NDArray[G], per_pair: bool = True) -> NDArray[G]:
+        """Rows of a pair array (..., N, K, ...) (or of a per-aircraft one (..., N, ...))."""
+        lead = pair_shape if per_pair else pair_shape[:-1]
+        extra = a.shape[len(lead) :]
+        if a.shape[: len(lead)] != lead:
+            a = np.broadcast_to(a, (*lead, *extra))
+        got = np.take(a.reshape(n_all, *lead[len(pair_shape) - 1 :], *extra), aircraft, axis=0)
+        return got.reshape(m, 1, *got.shape[1:])
+
+    if lay.index is None:
+        run_base = (aircraft // n * n)[:, None]
+        index = run_base + np.arange(k, dtype=np.int64)  # (m, K) flat over the batch
+        rev = index * k + (aircraft % n)[:, None]
+    else:
+        assert lay.reverse is not None
+        index = np.take(lay.index.reshape(n_all, k), aircraft, axis=0)
+        rev = np.take(lay.reverse.reshape(n_all, k), aircraft, axis=0)
+    # The pair vectors and scalars in one gather, the masks in another (views of them).
+    vel_oth = pp.vel_oth
+    if vel_oth.shape != pp.r.shape:
+        vel_oth = np.broadcast_to(vel_oth, pp.r.shape)
+    floats = take_rows(
+        np.concatenate([pp.r, pp.w, pp.dr, vel_oth, pp.d2[..., None], pp.d[..., None]], axis=-1)
+    )
+    masks = take_rows(
+        np.stack(np.broadcast_arrays(avo.visible, candidate, coop_oth, pp.offdiag), axis=-1)
+    )
+    sub = Layout(
+        1,
+        index=np.take(row_of, index).reshape(m, 1, k),
+        valid=masks[..., 3],
+        reverse=(np.take(row_of, rev // k) * k + rev % k).reshape(m, 1, k),
+    )
+    nan = np.full((m, 1, k), np.nan)  # (the parameters the level pairs recompute)
+    pairs = PairParameters(
+        r=floats[..., 0:3],
+        w=floats[..., 3:6],
+        dr=floats[..., 6:9],
+        d2=floats[..., 12],
+        d=floats[..., 13],
+        q=nan,
+        p_own=nan,
+        p_oth=nan,
+        tau=nan,
+        s=nan,
+        s_own_active=masks[..., 3],
+        offdiag=masks[..., 3],
+        layout=sub,
+        vel_oth=floats[..., 9:12],
+    )
+    vel_rows = take_rows(traffic.vel_mps, False)
+    address = take_rows(traffic.address, False)
+    if params.split_passive_by_cpa:
+        perceived = traffic.perceived
+        t_rows = Traffic(
+            pos_m=take_rows(traffic.pos_m, False),
+            vel_mps=vel_rows,
+            acc_mps2=vel_rows,  # (not read)
+            cooperative=take_rows(traffic.cooperative, False),
+            address=address,
+            perceived=None
+            if perceived is None
+            else Perceived(
+                pos_m=take_rows(perceived.pos_m),
+                vel_mps=take_rows(perceived.vel_mps),
+                acc_mps2=take_rows(perceived.acc_mps2),
+                valid=take_rows(perceived.valid),
+            ),
+            intent_alt_m=None
+            if traffic.intent_alt_m is None
+            else take_rows(traffic.intent_alt_m, False),
+        )
+    else:
+        t_rows = Traffic(
+            pos_m=vel_rows,  # (not read)
+            vel_mps=vel_rows,
+            acc_mps2=vel_rows,
+            cooperative=mark,
+            address=address,
+        )
+    range_rows = None
+    if range_m is not None:
+        runs = np.broadcast_to(np.asarray(range_m, dtype=float), pair_shape[:-2]).reshape(-1)
+        range_rows = np.take(runs, aircraft // n)
+    return _SplitRows(
+        aircraft=aircraft,
+        traffic=t_rows,
+        pairs=pairs,
+        visible=masks[..., 0],
+        candidate=masks[..., 1],
+        coop_oth=masks[..., 2],
+        u_max_mps2=take_rows(u_max_mps2, False),
+        range_m=range_rows,
+    )
+
+
+def _split_of_rows(rows: _SplitRows, params: LogicParams) -> tuple[F64, F64]:
+    """(rows, 1) sense and total weight of the vertical split of each row's aircraft."""
+    traffic, coop_oth, lay = rows.traffic, rows.coop_oth, rows.pairs.layout
+    pp = _level_pairs(rows.pairs, traffic.vel_mps)
     eta_scale = np.where(coop_oth, 1.0, params.passive_factor)
     # U (saturated) in level flight: the largest term (+inf inside the protection volume)
     # capped at the limit, as in ``potential``, without the gradients.
-    terms = potential_term_planes(pp, params, eta_scale, range_m)
+    terms = potential_term_planes(pp, params, eta_scale, rows.range_m)
     # (The largest term, as ``terms.max(axis=0)`` gives it, in fewer calls.)
     top = np.maximum(np.maximum(terms[TAU], terms[S]), terms[DIST])
-    u_top = np.where(avo.visible, top, 0.0)
-    u_cap = u_max_mps2[..., :, None]
+    u_top = np.where(rows.visible, top, 0.0)
+    u_cap = rows.u_max_mps2[..., :, None]
     u_level = np.minimum(u_top, u_cap)
-    applies = candidate & (u_level >= params.vertical_split_level * u_cap)
+    applies = rows.candidate & (u_level >= params.vertical_split_level * u_cap)
     if not applies.any():
-        # No pair weighs: nobody splits (``total`` would be 0 everywhere).
-        shape = traffic.pos_m.shape[:-1]
-        return np.zeros(shape), np.zeros(shape, dtype=bool)
+        # No pair weighs: nobody splits.
+        zero = np.zeros(u_cap.shape[:-1])
+        return zero, zero
     weight = np.where(applies, u_level, 0.0)
     # The release in level flight too, its crowds (who else threatens) included.
-    fade = release(pp, pp, u_top, avo.visible, params)
+    fade = release(pp, pp, u_top, rows.visible, params)
     if fade is not None:
         weight = weight * fade
     total = weight.sum(axis=-1)  # over the intruders j
@@ -909,7 +1068,9 @@ def vertical_split(
     # threats above and below (hold there rather than chatter between them).
     senses = split_senses(pp.r, traffic.address, lay)
     if params.split_passive_by_cpa:
-        senses = np.where(coop_oth, senses, _passive_cpa_senses(traffic, avo, params, senses))
+        senses = np.where(
+            coop_oth, senses, _passive_cpa_senses(traffic, rows.pairs, params, senses)
+        )
     full = senses
     if params.vertical_split_fade_m < params.vertical_split_band_m:
         fade = (params.vertical_split_band_m - np.abs(pp.r[..., 2])) / (
@@ -921,7 +1082,7 @@ def vertical_split(
         # The pairs the split moves towards (their sense opposite to the mean) unfaded.
         senses = np.where(full * sense[..., :, None] < 0.0, full, senses)
         sense = (weight * senses).sum(axis=-1) / np.where(total > 0.0, total, 1.0)
-    return sense, total > 0.0
+    return sense, total
 
 
 def _split_room(avo: Avoidance, params: LogicParams) -> tuple[F64, F64]:
@@ -944,14 +1105,13 @@ def _split_room(avo: Avoidance, params: LogicParams) -> tuple[F64, F64]:
     return lo, hi
 
 
-def _passive_cpa_senses(traffic: Traffic, avo: Avoidance, params: LogicParams, now: F64) -> F64:
+def _passive_cpa_senses(traffic: Traffic, pp: PairParameters, params: LogicParams, now: F64) -> F64:
     """(N, K) split sense of the own aircraft away from where each intruder will be when
     the pair leaves close quarters (``LogicParams.split_passive_by_cpa``): the time the
     straight-line horizontal prediction leaves ``vertical_split_near_m``, at most
     ``split_cpa_horizon_s``, the intruder levelling off at its target altitude before
     that with intent; the own aircraft held where it is. ``now`` (the senses from the
     present altitudes) where the prediction puts the two within a metre."""
-    pp = avo.pairs
     rx, ry, rz = pp.r[..., 0], pp.r[..., 1], pp.r[..., 2]
     wx, wy = pp.w[..., 0], pp.w[..., 1]
     ww = wx * wx + wy * wy
