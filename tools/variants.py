@@ -128,6 +128,14 @@ VARIANTS: dict[str, dict[str, Any]] = {
     # chatter against slow overtaking passive intruders).
     "tieturn": {"passive_tie_by_turn_mps2": 0.1},
     "tieturn03": {"passive_tie_by_turn_mps2": 0.3},
+    # Hold level only against a closing vertical rate (r37).
+    "hold100": {"hold_level_closure_fpm": 100.0},
+    "hold300": {"hold_level_closure_fpm": 300.0},
+    "hold600": {"hold_level_closure_fpm": 600.0},
+    # The attraction's course error clamped (r38: a waypoint behind turned towards).
+    "turn90": {"att_course_error_max_deg": 90.0},
+    "turn60": {"att_course_error_max_deg": 60.0},
+    "turn120": {"att_course_error_max_deg": 120.0},
     "band1400": {"vertical_band_ft": 1400.0},
     "band1900": {"vertical_band_ft": 1900.0},
     "band3000": {"vertical_band_ft": 3000.0},

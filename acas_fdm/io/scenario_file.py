@@ -107,6 +107,7 @@ NON_NEGATIVE = _Range(0.0, None)
 SPEED_KT = _Range(0.0, SPEED_MAX_KT, lo_open=True)
 ALT_FT = _Range(0.0, ALT_MAX_FT)
 COORD_NM = _Range(-COORD_MAX_NM, COORD_MAX_NM)
+COURSE_DEG = _Range(0.0, 180.0, lo_open=True)
 
 # [logic] numbers: key at the edge -> (LogicParams field, factor to SI, accepted range, unit).
 LOGIC_NUMBERS: dict[str, tuple[str, float, _Range, str]] = {
@@ -130,6 +131,8 @@ LOGIC_NUMBERS: dict[str, tuple[str, float, _Range, str]] = {
     "grad_guard": ("grad_guard", 1.0, NON_NEGATIVE, ""),
     "vertical_band_ft": ("vertical_band_m", FT, NON_NEGATIVE, "ft"),
     "split_room_ft": ("split_room_m", FT, NON_NEGATIVE, "ft"),
+    "hold_level_closure_fpm": ("hold_level_closure_mps", FPM, NON_NEGATIVE, "ft/min"),
+    "att_course_error_max_deg": ("att_course_error_max_rad", DEG, COURSE_DEG, "deg"),
 }
 _LOGIC_TOP_LEVEL = {"resolver"}  # LogicParams fields set from top-level keys
 

@@ -44,6 +44,8 @@ def attractive_force(
     vh = vel_mps[..., :2]
     if direction is None:  # (N, 2): :func:`attraction_direction`, if the caller has it
         direction = attraction_direction(pos_m, vel_mps, target_m, has_target, params, leg_start_m)
+    if params.att_course_error_max_rad < np.pi:
+        direction = _clamp_course(direction, vel_mps[..., :2], params.att_course_error_max_rad)
     v_des = direction * speed_mps[..., None]
     a_h = (v_des - vh) / params.att_time_constant_s
     vz_des = desired_vertical_speed(target_m[..., 2] - pos_m[..., 2], planned_vs_mps, params)
@@ -75,6 +77,25 @@ def attraction_direction(
     if params.attraction is Attraction.LEG and leg_start_m is not None:
         towards = _leg_direction(pos_m[..., :2], leg_start_m, target_m[..., :2], towards, params)
     return np.where(has_target[..., None], towards, track)
+
+
+def _clamp_course(direction: F64, vh: F64, max_rad: float) -> F64:
+    """``direction`` (unit, (N, 2)) turned back towards the track of ``vh`` to at most
+    ``max_rad`` from it, on its own side (an exact reversal: to the right)."""
+    speed = _norm2(vh)
+    ok = speed[..., 0] > 1e-6
+    t = np.where(ok[..., None], vh / np.where(ok, speed[..., 0], 1.0)[..., None], direction)
+    cross = t[..., 0] * direction[..., 1] - t[..., 1] * direction[..., 0]  # > 0: to the left
+    dot = t[..., 0] * direction[..., 0] + t[..., 1] * direction[..., 1]
+    err = np.arctan2(cross, dot)
+    over = ok & (np.abs(err) > max_rad)
+    if not over.any():
+        return direction
+    side = np.where(cross >= 0.0, 1.0, -1.0)
+    side = np.where((cross == 0.0) & (dot < 0.0), -1.0, side)  # straight behind: right
+    c, s = np.cos(max_rad), np.sin(max_rad) * side
+    clamped = np.stack([t[..., 0] * c - t[..., 1] * s, t[..., 0] * s + t[..., 1] * c], axis=-1)
+    return np.where(over[..., None], clamped, direction)
 
 
 def _norm2(v: F64) -> F64:

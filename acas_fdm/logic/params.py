@@ -219,6 +219,12 @@ class LogicParams:
     # ... and not closer than this: holding within the vertical minimum of a threat would
     # keep the pair co-altitude; better to go on through its level.
     hold_level_floor_m: float = 0.0
+    # ... and only when the climb or descent closes the vertical gap to the threat: the own
+    # demanded (or present) vertical speed minus the threat's present one, towards it, above
+    # this rate. Two aircraft of one stream descending alike do not hold each other level
+    # (the polygon's chain of holds, each aircraft above a neighbour a few feet lower).
+    # 0: off (the sign of the own vertical motion alone decides).
+    hold_level_closure_mps: float = 0.0
     # Vertical split (dense traffic, where a roundabout has no room left horizontally).
     # An aircraft with cooperative threats closer than ``vertical_split_band_m``
     # vertically moves away from them vertically at up to ``vertical_split_rate_mps``:
@@ -293,6 +299,11 @@ class LogicParams:
     att_alt_gain_per_s: float = 0.05  # altitude error -> vertical speed demand
     att_vs_time_constant_s: float = 10.0  # vertical speed error -> acceleration
     att_accel_max_mps2: float = 1.5  # cap on the attractive acceleration
+    # The course the attraction steers by is at most this far from the present track
+    # (a waypoint behind is turned towards as one abeam is: the velocity tracker otherwise
+    # brakes more than it turns, and a direct-to back to a missed waypoint turns at a few
+    # hundredths of a degree per second). pi: off.
+    att_course_error_max_rad: float = np.pi
     # Cap while the strongest threat is saturated (interpolated on U / limit): a weaker
     # pull back to the plan while avoiding keeps a roundabout from tightening.
     att_accel_avoiding_mps2: float = 0.75

@@ -742,7 +742,18 @@ def commands(
         dz = avo.pairs.r[..., 2]  # z_j - z_i
         near = (np.abs(dz) < params.hold_level_band_m) & (np.abs(dz) >= params.hold_level_floor_m)
         vz = traffic.vel_mps[..., 2]
-        moving = (dz * att[..., :, None, 2] > 0.0) | (dz * vz[..., :, None] > 0.0)
+        if params.hold_level_closure_mps > 0.0:
+            # Closing rates towards the threat (positive: the gap shrinks), from the demanded
+            # vertical speed (the attraction's, before any hold) and from the present one.
+            vz_j = avo.pairs.w[..., 2] + vz[..., :, None]
+            demand = vz + att[..., 2] * params.att_vs_time_constant_s
+            side = np.sign(dz)
+            cut = params.hold_level_closure_mps
+            moving = (side * (demand[..., :, None] - vz_j) > cut) | (
+                side * (vz[..., :, None] - vz_j) > cut
+            )
+        else:
+            moving = (dz * att[..., :, None, 2] > 0.0) | (dz * vz[..., :, None] > 0.0)
         toward = ((avo.mode != MODE_NONE) & near & moving).any(axis=-1)
         toward &= traffic.cooperative
         hold = -traffic.vel_mps[..., 2] / params.att_vs_time_constant_s
