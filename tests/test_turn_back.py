@@ -1,9 +1,9 @@
-"""The attraction's course error clamp (``[logic] att_course_error_max_deg``): a waypoint
-behind is turned towards as one at the clamp's angle would be, instead of braked for (the
-velocity tracker's demand for a waypoint 170 degrees off the nose is nine tenths braking).
-Off by default; within the clamp nothing changes; the clamped course is continuous except
-at an exact reversal; the clamp commutes with rotations about the vertical; and flown on a
-point mass, a missed waypoint is reached on a shorter detour."""
+"""The attraction's course error clamp (``[logic] att_course_error_max_deg``, 90 by default):
+a waypoint behind is turned towards as one at the clamp's angle would be, instead of braked
+for (the velocity tracker's demand for a waypoint 170 degrees off the nose is nine tenths
+braking). 180 is the plain tracker; within the clamp nothing changes; the clamped course is
+continuous except at an exact reversal; the clamp commutes with rotations about the
+vertical; and flown on a point mass, a missed waypoint is reached on a shorter detour."""
 
 from __future__ import annotations
 
@@ -20,7 +20,7 @@ from acas_fdm.logic.attractive import _clamp_course, attractive_force
 from acas_fdm.logic.params import LogicParams
 from acas_fdm.units import KT, NM
 
-PARAMS = LogicParams()
+PARAMS = replace(LogicParams(), att_course_error_max_rad=np.pi)  # the plain tracker
 SPEED = 420.0 * KT
 
 
@@ -42,8 +42,8 @@ def _force(bearing_rad: float, params: LogicParams, dist_m: float = 20.0 * NM) -
     )[0]
 
 
-def test_off_by_default_and_the_same_within_the_clamp() -> None:
-    assert PARAMS.att_course_error_max_rad == np.pi
+def test_the_default_and_the_same_within_the_clamp() -> None:
+    assert LogicParams().att_course_error_max_rad == np.pi / 2.0
     clamp = replace(PARAMS, att_course_error_max_rad=np.radians(90.0))
     for bearing_deg in (-89.0, -45.0, 0.0, 10.0, 60.0, 89.9):
         b = np.radians(bearing_deg)
@@ -134,7 +134,7 @@ speed_kt = 420.0
 route = [{ x_nm = 8.0, y_nm = -6.0 }]
 """
     flown = {}
-    for name, extra in (("tracker", ""), ("clamp", "att_course_error_max_deg = 90.0\n")):
+    for name, extra in (("tracker", "att_course_error_max_deg = 180.0\n"), ("clamp", "")):
         path = tmp_path / f"{name}.toml"
         logic = f'model = "pointmass"\n\n[logic]\n{extra}'
         path.write_text(text.replace('model = "pointmass"\n', logic))

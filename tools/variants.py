@@ -54,6 +54,7 @@ V1 = {
     "vertical_split_passive": False,
     "vertical_band_ft": 0.0,
     "vertical_band_max_threats": 0,
+    "att_course_error_max_deg": 180.0,
 }
 VARIANTS: dict[str, dict[str, Any]] = {
     "best": {},  # the current defaults (LogicParams)
@@ -133,7 +134,8 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "hold300": {"hold_level_closure_fpm": 300.0},
     "hold600": {"hold_level_closure_fpm": 600.0},
     # The attraction's course error clamped (r38: a waypoint behind turned towards).
-    "turn90": {"att_course_error_max_deg": 90.0},
+    "turn90": {"att_course_error_max_deg": 90.0},  # the default since r38
+    "turn180": {"att_course_error_max_deg": 180.0},  # the tracker before r38
     "turn60": {"att_course_error_max_deg": 60.0},
     "turn120": {"att_course_error_max_deg": 120.0},
     "band1400": {"vertical_band_ft": 1400.0},

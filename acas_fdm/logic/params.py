@@ -302,8 +302,10 @@ class LogicParams:
     # The course the attraction steers by is at most this far from the present track
     # (a waypoint behind is turned towards as one abeam is: the velocity tracker otherwise
     # brakes more than it turns, and a direct-to back to a missed waypoint turns at a few
-    # hundredths of a degree per second). pi: off.
-    att_course_error_max_rad: float = np.pi
+    # hundredths of a degree per second). pi: off (the paper's tracker). 90 degrees since
+    # round 38 (docs/experiments.md): the encounter sets and Figure 11 the same, n = 100
+    # a pair and five aircraft not arriving fewer.
+    att_course_error_max_rad: float = np.pi / 2.0
     # Cap while the strongest threat is saturated (interpolated on U / limit): a weaker
     # pull back to the plan while avoiding keeps a roundabout from tightening.
     att_accel_avoiding_mps2: float = 0.75
