@@ -82,19 +82,18 @@ def attraction_direction(
 def _clamp_course(direction: F64, vh: F64, max_rad: float) -> F64:
     """``direction`` (unit, (N, 2)) turned back towards the track of ``vh`` to at most
     ``max_rad`` from it, on its own side (an exact reversal: to the right)."""
-    speed = _norm2(vh)
-    ok = speed[..., 0] > 1e-6
-    t = np.where(ok[..., None], vh / np.where(ok, speed[..., 0], 1.0)[..., None], direction)
-    cross = t[..., 0] * direction[..., 1] - t[..., 1] * direction[..., 0]  # > 0: to the left
-    dot = t[..., 0] * direction[..., 0] + t[..., 1] * direction[..., 1]
-    err = np.arctan2(cross, dot)
-    over = ok & (np.abs(err) > max_rad)
+    vx, vy = vh[..., 0], vh[..., 1]
+    dx, dy = direction[..., 0], direction[..., 1]
+    speed = np.sqrt(vx * vx + vy * vy)
+    # |course error| > max_rad  <=>  cos(error) < cos(max_rad): one test, no angle.
+    over = (speed > 1e-6) & (vx * dx + vy * dy < np.cos(max_rad) * speed)
     if not over.any():
         return direction
-    side = np.where(cross >= 0.0, 1.0, -1.0)
-    side = np.where((cross == 0.0) & (dot < 0.0), -1.0, side)  # straight behind: right
+    tx, ty = vx / np.where(over, speed, 1.0), vy / np.where(over, speed, 1.0)
+    cross = tx * dy - ty * dx  # > 0: the course is to the left of the track
+    side = np.where(cross > 0.0, 1.0, -1.0)  # straight behind (cross 0): to the right
     c, s = np.cos(max_rad), np.sin(max_rad) * side
-    clamped = np.stack([t[..., 0] * c - t[..., 1] * s, t[..., 0] * s + t[..., 1] * c], axis=-1)
+    clamped = np.stack([tx * c - ty * s, tx * s + ty * c], axis=-1)
     return np.where(over[..., None], clamped, direction)
 
 
