@@ -138,6 +138,10 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "turn180": {"att_course_error_max_deg": 180.0},  # the tracker before r38
     "turn60": {"att_course_error_max_deg": 60.0},
     "turn120": {"att_course_error_max_deg": 120.0},
+    # The band only for an aircraft that sees one aircraft (r39); wider or none beyond.
+    "vis1": {"vertical_band_max_visible": 1},
+    "vis1b2000": {"vertical_band_max_visible": 1, "vertical_band_seen_ft": 2000.0},
+    "vis1b3000": {"vertical_band_max_visible": 1, "vertical_band_seen_ft": 3000.0},
     "band1400": {"vertical_band_ft": 1400.0},
     "band1900": {"vertical_band_ft": 1900.0},
     "band3000": {"vertical_band_ft": 3000.0},

@@ -289,6 +289,14 @@ class LogicParams:
     # ... for an aircraft with at most this many threats (each counts its own: visible,
     # closing, potential > 0); 0: whatever their number. A crowd needs room vertically.
     vertical_band_max_threats: int = 1
+    # ... and only for an aircraft that sees at most this many aircraft (within the
+    # detection range, threats or not; 0: whatever their number); one that sees more gets
+    # ``vertical_band_seen_m`` (0: no band). Round 39 (docs/experiments.md): without a band
+    # for an aircraft that sees two, the three-aircraft encounters lose a third fewer
+    # encounters but climb or descend up to 7000 ft beyond the plan (a passive descender
+    # chased down); off.
+    vertical_band_max_visible: int = 0
+    vertical_band_seen_m: float = 0.0
     # Attractive force (the paper's "autopilot"), never given by the paper.
     # A point attractor at a polygon's centre turns the roundabout into an orbit (the
     # ring trap); LEG follows the planned line and passes the centre abeam.

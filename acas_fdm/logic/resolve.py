@@ -676,6 +676,12 @@ def vertical_band(
                 threat &= fade > 0.0
         crowd = threat.sum(axis=-1) > params.vertical_band_max_threats
         band = np.where(crowd, np.inf, params.vertical_band_m)
+    if params.vertical_band_max_visible > 0:
+        # An aircraft that sees more traffic than that (within the detection range, threat
+        # or not) gets the wider band, or none.
+        seen = avo.visible.sum(axis=-1) > params.vertical_band_max_visible
+        wide = params.vertical_band_seen_m if params.vertical_band_seen_m > 0.0 else np.inf
+        band = np.where(seen, np.maximum(band, wide), band)
     z0 = plan.start_alt_m
     # The band's edges, and how fast they move (with the plan where it is the outer one).
     hi, lo = np.maximum(z0, z_plan) + band, np.minimum(z0, z_plan) - band
