@@ -760,13 +760,13 @@ def commands(
         if params.hold_level_closure_mps > 0.0:
             # Closing rates towards the threat (positive: the gap shrinks), from the demanded
             # vertical speed (the attraction's, before any hold) and from the present one.
-            vz_j = avo.pairs.w[..., 2] + vz[..., :, None]
-            demand = vz + att[..., 2] * params.att_vs_time_constant_s
+            # The present rate is -w_z (own minus threat); the demanded one adds the
+            # attraction's change of vertical speed, a_z T.
+            rel = -avo.pairs.w[..., 2]
+            change = att[..., :, None, 2] * params.att_vs_time_constant_s
             side = np.sign(dz)
             cut = params.hold_level_closure_mps
-            moving = (side * (demand[..., :, None] - vz_j) > cut) | (
-                side * (vz[..., :, None] - vz_j) > cut
-            )
+            moving = (side * (rel + change) > cut) | (side * rel > cut)
         else:
             moving = (dz * att[..., :, None, 2] > 0.0) | (dz * vz[..., :, None] > 0.0)
         toward = ((avo.mode != MODE_NONE) & near & moving).any(axis=-1)
