@@ -145,6 +145,14 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "band1400": {"vertical_band_ft": 1400.0},
     "band1900": {"vertical_band_ft": 1900.0},
     "band3000": {"vertical_band_ft": 3000.0},
+    # Round 41: a stronger repulsive share, and a band for crowds too, around the plan.
+    "rb6": {"repulsive_blend_rad": 0.6},
+    "rb6p14": {
+        "repulsive_blend_rad": 0.6,
+        "vertical_band_crowd_ft": 1400.0,
+        "vertical_band_on_plan": True,
+    },
+    "rb6c14": {"repulsive_blend_rad": 0.6, "vertical_band_crowd_ft": 1400.0},
 }
 
 SETS: dict[str, dict[str, Any]] = {

@@ -289,6 +289,8 @@ class LogicParams:
     # ... for an aircraft with at most this many threats (each counts its own: visible,
     # closing, potential > 0); 0: whatever their number. A crowd needs room vertically.
     vertical_band_max_threats: int = 1
+    # ... and an aircraft with more threats gets this band instead (0: none).
+    vertical_band_crowd_m: float = 0.0
     # ... and only for an aircraft that sees at most this many aircraft (within the
     # detection range, threats or not; 0: whatever their number); one that sees more gets
     # ``vertical_band_seen_m`` (0: no band). Round 39 (docs/experiments.md): without a band
@@ -297,6 +299,10 @@ class LogicParams:
     # chased down); off.
     vertical_band_max_visible: int = 0
     vertical_band_seen_m: float = 0.0
+    # The band's edges around the planned profile now (plan +- band, moving with the
+    # plan's vertical speed) instead of around the altitudes the plan spans from the
+    # route's start: an aircraft held level while its plan climbs is brought along with it.
+    vertical_band_on_plan: bool = False
     # Attractive force (the paper's "autopilot"), never given by the paper.
     # A point attractor at a polygon's centre turns the roundabout into an orbit (the
     # ring trap); LEG follows the planned line and passes the centre abeam.

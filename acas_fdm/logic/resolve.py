@@ -675,7 +675,8 @@ def vertical_band(
             if fade is not None:
                 threat &= fade > 0.0
         crowd = threat.sum(axis=-1) > params.vertical_band_max_threats
-        band = np.where(crowd, np.inf, params.vertical_band_m)
+        wide_crowd = params.vertical_band_crowd_m if params.vertical_band_crowd_m > 0.0 else np.inf
+        band = np.where(crowd, wide_crowd, params.vertical_band_m)
     if params.vertical_band_max_visible > 0:
         # An aircraft that sees more traffic than that (within the detection range, threat
         # or not) gets the wider band, or none.
@@ -683,12 +684,19 @@ def vertical_band(
         wide = params.vertical_band_seen_m if params.vertical_band_seen_m > 0.0 else np.inf
         band = np.where(seen, np.maximum(band, wide), band)
     z0 = plan.start_alt_m
-    # The band's edges, and how fast they move (with the plan where it is the outer one).
-    hi, lo = np.maximum(z0, z_plan) + band, np.minimum(z0, z_plan) - band
-    # Beyond an edge the band only stops the excursion from growing: the way back is the
-    # attraction's (a band that appears as a crowd thins never forces a dive through it).
-    vs_hi = np.where(z_plan > z0, vz_plan, 0.0) + gain * np.maximum(hi - z, 0.0)
-    vs_lo = np.where(z_plan < z0, vz_plan, 0.0) + gain * np.minimum(lo - z, 0.0)
+    if params.vertical_band_on_plan:
+        # Around the planned profile now, both edges moving with it.
+        hi, lo = z_plan + band, z_plan - band
+        vs_hi = vz_plan + gain * np.maximum(hi - z, 0.0)
+        vs_lo = vz_plan + gain * np.minimum(lo - z, 0.0)
+    else:
+        # The band's edges, and how fast they move (with the plan where it is the outer
+        # one). Beyond an edge the band only stops the excursion from growing: the way
+        # back is the attraction's (a band that appears as a crowd thins never forces a
+        # dive through it).
+        hi, lo = np.maximum(z0, z_plan) + band, np.minimum(z0, z_plan) - band
+        vs_hi = np.where(z_plan > z0, vz_plan, 0.0) + gain * np.maximum(hi - z, 0.0)
+        vs_lo = np.where(z_plan < z0, vz_plan, 0.0) + gain * np.minimum(lo - z, 0.0)
     t = params.att_vs_time_constant_s
     az = np.clip(accel_mps2[..., 2], (vs_lo - vz) / t, (vs_hi - vz) / t)
     out = accel_mps2.copy()
