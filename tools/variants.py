@@ -150,9 +150,15 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "rb6p14": {
         "repulsive_blend_rad": 0.6,
         "vertical_band_crowd_ft": 1400.0,
-        "vertical_band_on_plan": True,
+        "vertical_band_on_plan": "all",
     },
     "rb6c14": {"repulsive_blend_rad": 0.6, "vertical_band_crowd_ft": 1400.0},
+    "rb6h14": {
+        "repulsive_blend_rad": 0.6,
+        "vertical_band_crowd_ft": 1400.0,
+        "vertical_band_on_plan": "hold",
+    },
+    "h14": {"vertical_band_crowd_ft": 1400.0, "vertical_band_on_plan": "hold"},
 }
 
 SETS: dict[str, dict[str, Any]] = {

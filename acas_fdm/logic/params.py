@@ -82,6 +82,18 @@ class Saturation(Enum):
     URGENCY = "urgency"
 
 
+class BandOnPlan(Enum):
+    """Which vertical bands follow the planned profile now (the others: the plan's span)."""
+
+    NONE = "none"
+    CROWD = "crowd"  # only the crowd band (``vertical_band_crowd_m``)
+    ALL = "all"
+    # Every band around the plan, but on the side of the route's start it never asks
+    # for more than holding level (a hold stays legal; only moving further from the plan
+    # than the edge is refused).
+    HOLD = "hold"
+
+
 class Attraction(Enum):
     """What the attractive force pulls towards."""
 
@@ -299,10 +311,10 @@ class LogicParams:
     # chased down); off.
     vertical_band_max_visible: int = 0
     vertical_band_seen_m: float = 0.0
-    # The band's edges around the planned profile now (plan +- band, moving with the
-    # plan's vertical speed) instead of around the altitudes the plan spans from the
-    # route's start: an aircraft held level while its plan climbs is brought along with it.
-    vertical_band_on_plan: bool = False
+    # Which bands have their edges around the planned profile now (plan +- band, moving
+    # with the plan's vertical speed) instead of around the altitudes the plan spans from
+    # the route's start: an aircraft held level while its plan climbs is brought along.
+    vertical_band_on_plan: BandOnPlan = BandOnPlan.NONE
     # Attractive force (the paper's "autopilot"), never given by the paper.
     # A point attractor at a polygon's centre turns the roundabout into an orbit (the
     # ring trap); LEG follows the planned line and passes the centre abeam.

@@ -32,7 +32,15 @@ from acas_fdm.logic.field import (
     w_dw,
 )
 from acas_fdm.logic.pairs import G, Layout, dense
-from acas_fdm.logic.params import FleeBy, LevelOff, LogicParams, Resolver, Saturation, SignBy
+from acas_fdm.logic.params import (
+    BandOnPlan,
+    FleeBy,
+    LevelOff,
+    LogicParams,
+    Resolver,
+    Saturation,
+    SignBy,
+)
 from acas_fdm.logic.sliding import (
     MODE_LEVEL_OFF,
     MODE_NONE,
@@ -668,6 +676,7 @@ def vertical_band(
     vz_plan = desired_vertical_speed(plan.target_m[..., 2] - z_plan, plan.planned_vs_mps, params)
     gain = params.att_alt_gain_per_s
     band: F64 | float = params.vertical_band_m
+    on_plan: B | bool = params.vertical_band_on_plan in (BandOnPlan.ALL, BandOnPlan.HOLD)
     if params.vertical_band_max_threats > 0:
         threat = (avo.potential.u_raw > 0.0) & avo.visible & (avo.pairs.q <= 0.0)
         if params.crowd_by_miss:
@@ -677,6 +686,8 @@ def vertical_band(
         crowd = threat.sum(axis=-1) > params.vertical_band_max_threats
         wide_crowd = params.vertical_band_crowd_m if params.vertical_band_crowd_m > 0.0 else np.inf
         band = np.where(crowd, wide_crowd, params.vertical_band_m)
+        if params.vertical_band_on_plan is BandOnPlan.CROWD:
+            on_plan = crowd
     if params.vertical_band_max_visible > 0:
         # An aircraft that sees more traffic than that (within the detection range, threat
         # or not) gets the wider band, or none.
@@ -684,19 +695,18 @@ def vertical_band(
         wide = params.vertical_band_seen_m if params.vertical_band_seen_m > 0.0 else np.inf
         band = np.where(seen, np.maximum(band, wide), band)
     z0 = plan.start_alt_m
-    if params.vertical_band_on_plan:
-        # Around the planned profile now, both edges moving with it.
-        hi, lo = z_plan + band, z_plan - band
-        vs_hi = vz_plan + gain * np.maximum(hi - z, 0.0)
-        vs_lo = vz_plan + gain * np.minimum(lo - z, 0.0)
-    else:
-        # The band's edges, and how fast they move (with the plan where it is the outer
-        # one). Beyond an edge the band only stops the excursion from growing: the way
-        # back is the attraction's (a band that appears as a crowd thins never forces a
-        # dive through it).
-        hi, lo = np.maximum(z0, z_plan) + band, np.minimum(z0, z_plan) - band
-        vs_hi = np.where(z_plan > z0, vz_plan, 0.0) + gain * np.maximum(hi - z, 0.0)
-        vs_lo = np.where(z_plan < z0, vz_plan, 0.0) + gain * np.minimum(lo - z, 0.0)
+    # The band's edges, and how fast they move (with the plan where it is the outer one;
+    # around the planned profile now, both edges move with it). Beyond an edge the band
+    # only stops the excursion from growing: the way back is the attraction's (a band
+    # that appears as a crowd thins never forces a dive through it).
+    hi = np.where(on_plan, z_plan, np.maximum(z0, z_plan)) + band
+    lo = np.where(on_plan, z_plan, np.minimum(z0, z_plan)) - band
+    vs_hi = np.where(on_plan | (z_plan > z0), vz_plan, 0.0) + gain * np.maximum(hi - z, 0.0)
+    vs_lo = np.where(on_plan | (z_plan < z0), vz_plan, 0.0) + gain * np.minimum(lo - z, 0.0)
+    if params.vertical_band_on_plan is BandOnPlan.HOLD:
+        # The start's side never asks for more than a hold.
+        vs_hi = np.where(z0 > z_plan, np.maximum(vs_hi, 0.0), vs_hi)
+        vs_lo = np.where(z0 < z_plan, np.minimum(vs_lo, 0.0), vs_lo)
     t = params.att_vs_time_constant_s
     az = np.clip(accel_mps2[..., 2], (vs_lo - vz) / t, (vs_hi - vz) / t)
     out = accel_mps2.copy()
