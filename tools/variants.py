@@ -159,6 +159,22 @@ VARIANTS: dict[str, dict[str, Any]] = {
         "vertical_band_on_plan": "hold",
     },
     "h14": {"vertical_band_crowd_ft": 1400.0, "vertical_band_on_plan": "hold"},
+    # A crowd (more than one aircraft in sight, or more than one threat): a 1400 ft band
+    # around the plan and a larger repulsive share.
+    "vcb": {
+        "vertical_band_crowd_ft": 1400.0,
+        "vertical_band_on_plan": "crowd",
+        "vertical_band_max_visible": 1,
+        "vertical_band_seen_ft": 1400.0,
+        "crowd_blend_rad": 0.3,
+    },
+    "vc": {
+        "vertical_band_crowd_ft": 1400.0,
+        "vertical_band_on_plan": "crowd",
+        "vertical_band_max_visible": 1,
+        "vertical_band_seen_ft": 1400.0,
+    },
+    "cb": {"crowd_blend_rad": 0.3},
 }
 
 SETS: dict[str, dict[str, Any]] = {

@@ -86,7 +86,9 @@ class BandOnPlan(Enum):
     """Which vertical bands follow the planned profile now (the others: the plan's span)."""
 
     NONE = "none"
-    CROWD = "crowd"  # only the crowd band (``vertical_band_crowd_m``)
+    # only the crowd band (``vertical_band_crowd_m``) and the band of an aircraft that
+    # sees more than ``vertical_band_max_visible`` (``vertical_band_seen_m``)
+    CROWD = "crowd"
     ALL = "all"
     # Every band around the plan, but on the side of the route's start it never asks
     # for more than holding level (a hold stays legal; only moving further from the plan
@@ -170,6 +172,13 @@ class LogicParams:
     # brakes or speeds up against, is fled from instead. No pair of cooperative aircraft
     # is touched (their forces stay what they are, exactly antisymmetric).
     passive_adaptive_blend_rad: float = 0.0
+    # Extra repulsive share for the pairs of a crowd: where either aircraft of the pair
+    # sees more than ``crowd_blend_visible`` aircraft within the detection range (both
+    # judge alike from the same picture, so a cooperative pair's forces stay exactly
+    # antisymmetric), the blend angle is ``repulsive_blend_rad + crowd_blend_rad``. A
+    # two-aircraft encounter is never touched. 0: off.
+    crowd_blend_rad: float = 0.0
+    crowd_blend_visible: int = 1
     raw_cap_factor: float = 100.0  # Saturation.URGENCY only
     # Release of pairs that will not conflict: a pair's force is scaled by a fade from 1,
     # where its predicted miss distance (scaled distance at the closest point of approach
@@ -237,6 +246,13 @@ class LogicParams:
     # (the polygon's chain of holds, each aircraft above a neighbour a few feet lower).
     # 0: off (the sign of the own vertical motion alone decides).
     hold_level_closure_mps: float = 0.0
+    # ... and only when it matters at the closest point of approach: the own aircraft's
+    # demanded vertical speed (the attraction's) would bring it within this many v0 of the
+    # threat at the time of the horizontal CPA (straight lines, within
+    # ``split_cpa_horizon_s``), and holding level would leave a larger vertical gap there.
+    # Two aircraft that climb alike, or a climb that passes the threat's level long after
+    # (or before) the CPA, hold nobody level. 0: off.
+    hold_level_cpa_v0: float = 0.0
     # Vertical split (dense traffic, where a roundabout has no room left horizontally).
     # An aircraft with cooperative threats closer than ``vertical_split_band_m``
     # vertically moves away from them vertically at up to ``vertical_split_rate_mps``:

@@ -172,6 +172,11 @@ def avoidance(
         avoiding &= pp.q <= params.grad_guard * pp.d * dw
     levels = release_levels(traffic, pp, params)
     fade = release(pp, pp, pot.u_raw, visible, params, levels)
+    extra_blend = None
+    if params.crowd_blend_rad != 0.0 and params.resolver is Resolver.SFF:
+        seen = visible.sum(axis=-1) > params.crowd_blend_visible
+        crowd = seen[..., :, None] | lay.oth(seen)
+        extra_blend = np.where(crowd, params.crowd_blend_rad, 0.0)
     if fade is not None:
         avoiding &= fade > 0.0
     if not avoiding.any():
@@ -189,12 +194,22 @@ def avoidance(
         )
     if not compact:
         pair_force, mode = _pair_forces(
-            pp, pot, lay, traffic, params, u_max_mps2, avoiding, fade, pair_shape
+            pp, pot, lay, traffic, params, u_max_mps2, avoiding, fade, pair_shape, extra_blend
         )
         force = pair_force.sum(axis=-2)  # over the intruders j of each own aircraft i
     else:
         pair_force, mode, normal, grad = _avoiding_pairs_only(
-            traffic, params, u_max_mps2, lay, pp, values, eta_scale, avoiding, fade, pair_shape
+            traffic,
+            params,
+            u_max_mps2,
+            lay,
+            pp,
+            values,
+            eta_scale,
+            avoiding,
+            fade,
+            pair_shape,
+            extra_blend,
         )
         force = pair_force.sum(axis=-2)  # the same sums as without compaction
         pot = Potential(
@@ -225,6 +240,7 @@ def _avoiding_pairs_only(
     avoiding: B,
     fade: F64 | None,
     pair_shape: tuple[int, ...],
+    extra_blend: F64 | None = None,
 ) -> tuple[F64, I64, F64, F64]:
     """:func:`_pair_forces`, the normals and gradients of a sparse layout's avoiding pairs,
     computed at those pairs only and put back in their slots (0 and ``MODE_NONE``
@@ -294,13 +310,17 @@ def _avoiding_pairs_only(
         scalars.append(pp.wdw)
     if fade is not None:
         scalars.append(np.broadcast_to(fade, pair_shape))
+    if extra_blend is not None:
+        scalars.append(extra_blend)
     parts = [*values.p_all, *values.x, *values.terms, *scalars]
     got = np.take(np.stack(parts).reshape(len(parts), n_all * k), sel, axis=1)
     got = got.reshape(len(parts), rows, 1)
     p_all_r, x_r, terms_r = got[0:3], got[3:6], got[6:9]
     d2_r, q_r, p_own_r, p_oth_r, u_raw_r, u_r, eta_r = got[9:16]
     wdw_r = None if pp.wdw is None else got[16]
-    fade_r = None if fade is None else got[-1]
+    n_tail = (fade is not None) + (extra_blend is not None)
+    fade_r = None if fade is None else got[len(parts) - n_tail]
+    blend_r = None if extra_blend is None else got[-1]
     pp_r = PairParameters(
         r=at_rows(pp.r),
         w=at_rows(pp.w),
@@ -346,11 +366,12 @@ def _avoiding_pairs_only(
         rows_lay.offdiag,
         fade_r,
         (rows, 1),
+        blend_r,
     )
 
     def put(values: NDArray[G], dtype: type) -> NDArray[G]:
         extra = values.shape[2:]
-        out = np.zeros((n_all * k, *extra), dtype=dtype)  # (0 is MODE_NONE too)
+        out: NDArray[G] = np.zeros((n_all * k, *extra), dtype=dtype)  # (0 is MODE_NONE too)
         out[flat_pair] = values[:n_rows, 0]
         return out.reshape(*pair_shape, *extra)
 
@@ -373,6 +394,7 @@ def _pair_forces(
     avoiding: B,
     fade: F64 | None,
     pair_shape: tuple[int, ...],
+    extra_blend: F64 | None = None,
 ) -> tuple[F64, I64]:
     """The force on each own aircraft due to each intruder of its slots, and its mode
     (``MODE_NONE`` where it does not avoid)."""
@@ -400,7 +422,7 @@ def _pair_forces(
         )
         unit, mode, level_speed = dirs.unit, dirs.mode, dirs.level_speed_mps
         adaptive = params.adaptive_blend_rad != 0.0 or params.passive_adaptive_blend_rad != 0.0
-        if params.repulsive_blend_rad != 0.0 or adaptive:
+        if params.repulsive_blend_rad != 0.0 or adaptive or extra_blend is not None:
             # Flee horizontally (along -grad U, or away along the line of sight: ``flee_by``),
             # in the horizontal modes only.
             flee = -pp.r if params.flee_by is FleeBy.LOS else -pot.normal
@@ -420,8 +442,10 @@ def _pair_forces(
                     lay.oth(traffic.cooperative), 0.0, params.passive_adaptive_blend_rad
                 )
                 angle = angle + gain * np.where(mnorm > 1e-6, align, 0.0)
-            else:
+            elif extra_blend is None:
                 angle = angle[..., :1, :1]  # one angle for all pairs: its cosine broadcasts
+            if extra_blend is not None:
+                angle = angle + extra_blend
             c, s = np.cos(angle)[..., None], np.sin(angle)[..., None]
             horizontal = (mode != MODE_LEVEL_OFF)[..., None]
             slide = unit
@@ -694,6 +718,8 @@ def vertical_band(
         seen = avo.visible.sum(axis=-1) > params.vertical_band_max_visible
         wide = params.vertical_band_seen_m if params.vertical_band_seen_m > 0.0 else np.inf
         band = np.where(seen, np.maximum(band, wide), band)
+        if params.vertical_band_on_plan is BandOnPlan.CROWD and wide < np.inf:
+            on_plan = on_plan | seen
     z0 = plan.start_alt_m
     # The band's edges, and how fast they move (with the plan where it is the outer one;
     # around the planned profile now, both edges move with it). Beyond an edge the band
@@ -787,6 +813,20 @@ def commands(
             moving = (side * (rel + change) > cut) | (side * rel > cut)
         else:
             moving = (dz * att[..., :, None, 2] > 0.0) | (dz * vz[..., :, None] > 0.0)
+        if params.hold_level_cpa_v0 > 0.0:
+            # The vertical gaps at the horizontal CPA, climbing as demanded or held level.
+            rh, wh = avo.pairs.r[..., :2], avo.pairs.w[..., :2]
+            w2 = wh[..., 0] * wh[..., 0] + wh[..., 1] * wh[..., 1]
+            rw = rh[..., 0] * wh[..., 0] + rh[..., 1] * wh[..., 1]
+            t_cpa = np.clip(-rw / np.where(w2 > 0.0, w2, 1.0), 0.0, params.split_cpa_horizon_s)
+            t_cpa = np.where(w2 > 0.0, t_cpa, 0.0)
+            wz = avo.pairs.w[..., 2]
+            demanded = vz[..., :, None] + att[..., :, None, 2] * params.att_vs_time_constant_s
+            gap_on = dz + (wz + vz[..., :, None] - demanded) * t_cpa
+            gap_held = dz + (wz + vz[..., :, None]) * t_cpa
+            moving &= (np.abs(gap_on) < params.hold_level_cpa_v0 * params.v0_m) & (
+                np.abs(gap_held) > np.abs(gap_on)
+            )
         toward = ((avo.mode != MODE_NONE) & near & moving).any(axis=-1)
         toward &= traffic.cooperative
         hold = -traffic.vel_mps[..., 2] / params.att_vs_time_constant_s
