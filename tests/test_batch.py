@@ -19,6 +19,7 @@ from acas_fdm.io.scenario_file import parse_scenario
 from acas_fdm.io.sweep_file import RunTask, load_sweep
 from acas_fdm.logic.params import (
     Attraction,
+    BandOnPlan,
     LevelOff,
     LogicParams,
     Resolver,
@@ -226,6 +227,18 @@ LOGIC_OPTIONS = [
         vertical_band_max_threats=1,
     ),
     LogicParams(sign_by=SignBy.MISS, release_miss_low=0.5, release_miss_high=2.0),
+    # Round 41's: the crowd's larger repulsive share, its band around the plan, the hold
+    # judged at the closest point of approach.
+    LogicParams(
+        crowd_blend_rad=0.3,
+        crowd_blend_visible=2,
+        vertical_band_crowd_m=400.0,
+        vertical_band_on_plan=BandOnPlan.CROWD,
+        vertical_band_max_visible=2,
+        vertical_band_seen_m=500.0,
+        hold_level_miss_h0=1.0,
+    ),
+    LogicParams(crowd_blend_rad=0.5, adaptive_blend_rad=0.2, vertical_band_on_plan=BandOnPlan.HOLD),
 ]
 
 

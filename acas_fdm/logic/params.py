@@ -94,6 +94,9 @@ class BandOnPlan(Enum):
     # for more than holding level (a hold stays legal; only moving further from the plan
     # than the edge is refused).
     HOLD = "hold"
+    # Every band around the plan, except for an aircraft held level near a threat now
+    # (``hold_level_when_threatened``): its band is the plan's span.
+    UNHELD = "unheld"
 
 
 class Attraction(Enum):
@@ -246,13 +249,12 @@ class LogicParams:
     # (the polygon's chain of holds, each aircraft above a neighbour a few feet lower).
     # 0: off (the sign of the own vertical motion alone decides).
     hold_level_closure_mps: float = 0.0
-    # ... and only when it matters at the closest point of approach: the own aircraft's
-    # demanded vertical speed (the attraction's) would bring it within this many v0 of the
-    # threat at the time of the horizontal CPA (straight lines, within
-    # ``split_cpa_horizon_s``), and holding level would leave a larger vertical gap there.
-    # Two aircraft that climb alike, or a climb that passes the threat's level long after
-    # (or before) the CPA, hold nobody level. 0: off.
-    hold_level_cpa_v0: float = 0.0
+    # ... and only when it matters at the closest point of approach: climbing or
+    # descending as the attraction demands, the predicted miss (the scaled distance at
+    # the CPA of the straight lines, within ``split_cpa_horizon_s``) would be below this
+    # many h0, and held level it would be larger. Two aircraft that climb alike, or a
+    # climb that passes the threat's level far from it, hold nobody level. 0: off.
+    hold_level_miss_h0: float = 0.0
     # Vertical split (dense traffic, where a roundabout has no room left horizontally).
     # An aircraft with cooperative threats closer than ``vertical_split_band_m``
     # vertically moves away from them vertically at up to ``vertical_split_rate_mps``:

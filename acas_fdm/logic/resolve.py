@@ -680,7 +680,12 @@ def release_fade(
 
 
 def vertical_band(
-    accel_mps2: F64, traffic: Traffic, plan: Plan, params: LogicParams, avo: Avoidance
+    accel_mps2: F64,
+    traffic: Traffic,
+    plan: Plan,
+    params: LogicParams,
+    avo: Avoidance,
+    held: B | None = None,
 ) -> F64:
     """The commands with their vertical part clipped so that the vertical speed they lead
     to keeps the aircraft within ``params.vertical_band_m`` of the altitudes its plan
@@ -701,6 +706,8 @@ def vertical_band(
     gain = params.att_alt_gain_per_s
     band: F64 | float = params.vertical_band_m
     on_plan: B | bool = params.vertical_band_on_plan in (BandOnPlan.ALL, BandOnPlan.HOLD)
+    if params.vertical_band_on_plan is BandOnPlan.UNHELD:
+        on_plan = True if held is None else ~held
     if params.vertical_band_max_threats > 0:
         threat = (avo.potential.u_raw > 0.0) & avo.visible & (avo.pairs.q <= 0.0)
         if params.crowd_by_miss:
@@ -793,6 +800,7 @@ def commands(
         )
         norm = _norm3(att)
         att = att * np.where(norm > cap, cap / np.where(norm > 0.0, norm, 1.0), 1.0)[..., None]
+    held = None
     if (
         params.hold_level_when_threatened
         and params.resolver is not Resolver.NONE
@@ -813,22 +821,34 @@ def commands(
             moving = (side * (rel + change) > cut) | (side * rel > cut)
         else:
             moving = (dz * att[..., :, None, 2] > 0.0) | (dz * vz[..., :, None] > 0.0)
-        if params.hold_level_cpa_v0 > 0.0:
-            # The vertical gaps at the horizontal CPA, climbing as demanded or held level.
-            rh, wh = avo.pairs.r[..., :2], avo.pairs.w[..., :2]
-            w2 = wh[..., 0] * wh[..., 0] + wh[..., 1] * wh[..., 1]
-            rw = rh[..., 0] * wh[..., 0] + rh[..., 1] * wh[..., 1]
-            t_cpa = np.clip(-rw / np.where(w2 > 0.0, w2, 1.0), 0.0, params.split_cpa_horizon_s)
-            t_cpa = np.where(w2 > 0.0, t_cpa, 0.0)
-            wz = avo.pairs.w[..., 2]
-            demanded = vz[..., :, None] + att[..., :, None, 2] * params.att_vs_time_constant_s
-            gap_on = dz + (wz + vz[..., :, None] - demanded) * t_cpa
-            gap_held = dz + (wz + vz[..., :, None]) * t_cpa
-            moving &= (np.abs(gap_on) < params.hold_level_cpa_v0 * params.v0_m) & (
-                np.abs(gap_held) > np.abs(gap_on)
-            )
+        if params.hold_level_miss_h0 > 0.0:
+            # The predicted miss (scaled distance at the closest point of approach of the
+            # straight lines, within ``split_cpa_horizon_s``), climbing or descending as
+            # demanded and held level.
+            r, w = avo.pairs.r, avo.pairs.w
+            rho2 = params.rho * params.rho
+            own = vz[..., :, None]
+            demanded = own + att[..., :, None, 2] * params.att_vs_time_constant_s
+            w_on = w[..., 2] + own - demanded
+            w_held = w[..., 2] + own
+            wh2 = w[..., 0] * w[..., 0] + w[..., 1] * w[..., 1]
+            rwh = r[..., 0] * w[..., 0] + r[..., 1] * w[..., 1]
+            rh2 = r[..., 0] * r[..., 0] + r[..., 1] * r[..., 1]
+
+            def miss2(wz: F64) -> F64:
+                ww = wh2 + rho2 * wz * wz
+                rw = rwh + rho2 * r[..., 2] * wz
+                tc = np.clip(-rw / np.where(ww > 0.0, ww, 1.0), 0.0, params.split_cpa_horizon_s)
+                tc = np.where(ww > 0.0, tc, 0.0)
+                dz = r[..., 2] + wz * tc
+                return rh2 + 2.0 * rwh * tc + wh2 * tc * tc + rho2 * dz * dz
+
+            m_on, m_held = miss2(w_on), miss2(w_held)
+            limit = (params.hold_level_miss_h0 * params.h0_m) ** 2
+            moving &= (m_on < limit) & (m_held > m_on)
         toward = ((avo.mode != MODE_NONE) & near & moving).any(axis=-1)
         toward &= traffic.cooperative
+        held = toward
         hold = -traffic.vel_mps[..., 2] / params.att_vs_time_constant_s
         # The vertical-speed demand towards the threat is clamped to level flight.
         att = att.copy()
@@ -844,7 +864,7 @@ def commands(
             demand = (target - vz) / params.att_vs_time_constant_s
             att = att.copy()
             att[..., 2] = np.where(splitting, demand, att[..., 2])
-    return vertical_band(att + avo.force, traffic, plan, params, avo), avo
+    return vertical_band(att + avo.force, traffic, plan, params, avo, held), avo
 
 
 def baseline(
