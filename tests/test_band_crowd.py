@@ -129,3 +129,23 @@ def test_the_band_on_the_plan_knows_only_the_plan(
         hi = (vz_plan + GAIN * max(band_m - gap_m, 0.0) - vz) / T_VS
         if lo <= demand <= hi:
             assert out == demand
+
+
+@pytest.mark.parametrize("plan_ft, dz_ft, vz", [(2000.0, 0.0, 0.0), (2000.0, -800.0, -2.0)])
+def test_unheld_is_the_plan_band_except_for_the_held(
+    plan_ft: float, dz_ft: float, vz: float
+) -> None:
+    traffic, plan = _scene(1, dz_ft, vz, plan_above_ft=plan_ft)
+    n = len(traffic.pos_m)
+    avo = avoidance(traffic, PARAMS, np.full(n, 3.0))
+    accel = np.zeros((n, 3))  # no vertical demand: what the band asks alone
+
+    def band(mode: BandOnPlan, held: np.ndarray | None) -> float:
+        params = replace(PARAMS, vertical_band_on_plan=mode)
+        return float(vertical_band(accel, traffic, plan, params, avo, held)[0, 2])
+
+    held = np.ones(n, dtype=bool)
+    assert band(BandOnPlan.UNHELD, held) == band(BandOnPlan.NONE, None)
+    assert band(BandOnPlan.UNHELD, ~held) == band(BandOnPlan.ALL, None)
+    assert band(BandOnPlan.UNHELD, None) == band(BandOnPlan.ALL, None)  # no hold ran
+    assert band(BandOnPlan.ALL, None) != band(BandOnPlan.NONE, None)  # the case tells

@@ -175,6 +175,8 @@ VARIANTS: dict[str, dict[str, Any]] = {
         "vertical_band_seen_ft": 1400.0,
     },
     "cb": {"crowd_blend_rad": 0.3},
+    "cb15": {"crowd_blend_rad": 0.15},
+    "cb45": {"crowd_blend_rad": 0.45},
 }
 
 SETS: dict[str, dict[str, Any]] = {
