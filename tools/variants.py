@@ -152,7 +152,6 @@ VARIANTS: dict[str, dict[str, Any]] = {
         "vertical_band_crowd_ft": 1400.0,
         "vertical_band_on_plan": "all",
     },
-    "rb6c14": {"repulsive_blend_rad": 0.6, "vertical_band_crowd_ft": 1400.0},
     "rb6h14": {
         "repulsive_blend_rad": 0.6,
         "vertical_band_crowd_ft": 1400.0,
@@ -175,7 +174,122 @@ VARIANTS: dict[str, dict[str, Any]] = {
         "vertical_band_seen_ft": 1400.0,
     },
     "cb": {"crowd_blend_rad": 0.3},
+    # Round 41's polygon exploration (flown per seed with ``acas-fdm fly``, the sets' own
+    # scenarios and seeds; defined here so that each row can be flown again as a set).
+    # Horizontal only (neither the hold nor the split), and what moves it at n = 32:
+    **{
+        name: {"hold_level_when_threatened": False, "vertical_split_rate_mps": 0.0, **extra}
+        for name, extra in {
+            "h": {},
+            "h_rb0": {"repulsive_blend_rad": 0.0},
+            "h_rb6": {"repulsive_blend_rad": 0.6},
+            "h_rb10": {"repulsive_blend_rad": 1.0},
+            "h_rb14": {"repulsive_blend_rad": 1.4},
+            "h_miss": {"sign_by": "miss"},
+            "h_vel": {"sign_by": "velocity"},
+            "h_urg": {"saturation": "urgency"},
+            "h_eta3": {"eta_tau_mps2": 3.0, "eta_s_mps2": 3.0, "eta_d_mps2": 3.0},
+            "h_norel": {"release_miss_low": 100.0, "release_miss_high": 101.0},
+            "h_ri": {"release_isolated_only": False},
+            "h_rb6ri": {"repulsive_blend_rad": 0.6, "release_isolated_only": False},
+            "h_rb10ri": {"repulsive_blend_rad": 1.0, "release_isolated_only": False},
+        }.items()
+    },
+    # The whole logic with a larger repulsive share, and a 1400 ft band for every aircraft
+    # (``vertical_band_max_threats = 0``) around the plan's span (b14) or the plan (p14).
+    "rb10": {"repulsive_blend_rad": 1.0},
+    "rb10b14": {
+        "repulsive_blend_rad": 1.0,
+        "vertical_band_ft": 1400.0,
+        "vertical_band_max_threats": 0,
+    },
+    "rb6b14": {
+        "repulsive_blend_rad": 0.6,
+        "vertical_band_ft": 1400.0,
+        "vertical_band_max_threats": 0,
+    },
+    **{
+        name: {
+            "vertical_band_ft": band,
+            "vertical_band_max_threats": 0,
+            "vertical_band_on_plan": "all",
+            **extra,
+        }
+        for name, band, extra in [
+            ("p14", 1400.0, {}),
+            ("p14rb45", 1400.0, {"repulsive_blend_rad": 0.45}),
+            ("p14rb6", 1400.0, {"repulsive_blend_rad": 0.6}),
+            ("p14rb10", 1400.0, {"repulsive_blend_rad": 1.0}),
+            (
+                "p14rb6nh",
+                1400.0,
+                {"repulsive_blend_rad": 0.6, "hold_level_when_threatened": False},
+            ),
+            ("p14rb6aa10", 1400.0, {"repulsive_blend_rad": 0.6, "att_accel_avoiding_mps2": 1.0}),
+            ("p14rb6aa15", 1400.0, {"repulsive_blend_rad": 0.6, "att_accel_avoiding_mps2": 1.5}),
+            ("p14rb8aa15", 1400.0, {"repulsive_blend_rad": 0.8, "att_accel_avoiding_mps2": 1.5}),
+            ("p34", 3400.0, {}),
+            ("p34rb6", 3400.0, {"repulsive_blend_rad": 0.6}),
+        ]
+    },
+    # The 950 ft band of one threat kept, a 1400 ft band for a crowd (more than one threat)
+    # around the plan in one of the ways ``vertical_band_on_plan`` offers.
+    **{
+        name: {
+            "repulsive_blend_rad": 0.6,
+            "vertical_band_crowd_ft": 1400.0,
+            "vertical_band_on_plan": mode,
+            **extra,
+        }
+        for name, mode, extra in [
+            ("rb6crowd", "crowd", {}),
+            ("rb6crowd_c300", "crowd", {"hold_level_closure_fpm": 300.0}),
+            ("rb6crowd_nh", "crowd", {"hold_level_when_threatened": False}),
+            ("rb6hold", "hold", {}),
+            ("rb6hold_fl", "hold", {"hold_level_floor_m": 91.44}),
+            (
+                "rb6hold_flc",
+                "hold",
+                {"hold_level_floor_m": 91.44, "hold_level_closure_fpm": 300.0},
+            ),
+            ("rb6hold_nh", "hold", {"hold_level_when_threatened": False}),
+        ]
+    },
+    "p14both_rb6nh": {
+        "repulsive_blend_rad": 0.6,
+        "vertical_band_ft": 1400.0,
+        "vertical_band_crowd_ft": 1400.0,
+        "vertical_band_on_plan": "all",
+        "hold_level_when_threatened": False,
+    },
+    "vcb_miss": {
+        "vertical_band_crowd_ft": 1400.0,
+        "vertical_band_on_plan": "crowd",
+        "vertical_band_max_visible": 1,
+        "vertical_band_seen_ft": 1400.0,
+        "crowd_blend_rad": 0.3,
+        "hold_level_miss_h0": 1.0,
+    },
+    "unheld": {
+        "vertical_band_ft": 1400.0,
+        "vertical_band_crowd_ft": 1400.0,
+        "vertical_band_on_plan": "unheld",
+        "crowd_blend_rad": 0.3,
+    },
+    "unheld_miss": {
+        "vertical_band_ft": 1400.0,
+        "vertical_band_crowd_ft": 1400.0,
+        "vertical_band_on_plan": "unheld",
+        "crowd_blend_rad": 0.3,
+        "hold_level_miss_h0": 1.0,
+        "hold_level_floor_m": 91.44,
+    },
     "cb15": {"crowd_blend_rad": 0.15},
+    # A crowd's larger share with a stronger attraction (for every aircraft): the aircraft
+    # pushed out of a crowd near their destination turn back to it on a tighter circle.
+    "am20": {"att_accel_max_mps2": 2.0, "att_accel_avoiding_mps2": 1.0},
+    "cbam20": {"crowd_blend_rad": 0.3, "att_accel_max_mps2": 2.0, "att_accel_avoiding_mps2": 1.0},
+    "cbam25": {"crowd_blend_rad": 0.3, "att_accel_max_mps2": 2.5, "att_accel_avoiding_mps2": 1.25},
     "cb45": {"crowd_blend_rad": 0.45},
 }
 
