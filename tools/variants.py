@@ -289,6 +289,11 @@ VARIANTS: dict[str, dict[str, Any]] = {
     # pushed out of a crowd near their destination turn back to it on a tighter circle.
     "am20": {"att_accel_max_mps2": 2.0, "att_accel_avoiding_mps2": 1.0},
     "cbam20": {"crowd_blend_rad": 0.3, "att_accel_max_mps2": 2.0, "att_accel_avoiding_mps2": 1.0},
+    "cbcam20": {
+        "crowd_blend_rad": 0.3,
+        "att_crowd_accel_max_mps2": 2.0,
+        "att_crowd_accel_avoiding_mps2": 1.0,
+    },
     "cbam25": {"crowd_blend_rad": 0.3, "att_accel_max_mps2": 2.5, "att_accel_avoiding_mps2": 1.25},
     "cb45": {"crowd_blend_rad": 0.45},
 }

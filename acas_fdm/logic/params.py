@@ -353,6 +353,12 @@ class LogicParams:
     # Cap while the strongest threat is saturated (interpolated on U / limit): a weaker
     # pull back to the plan while avoiding keeps a roundabout from tightening.
     att_accel_avoiding_mps2: float = 0.75
+    # A crowd's attraction (an aircraft that sees more than ``crowd_blend_visible``
+    # aircraft within the detection range): these caps instead of the two above, so that
+    # an aircraft pushed out of a crowd turns back to its route on a tighter circle. A
+    # two-aircraft encounter is never touched. 0: off.
+    att_crowd_accel_max_mps2: float = 0.0
+    att_crowd_accel_avoiding_mps2: float = 0.0
     # The force's normal near a crossing of two potentials (where the dominating term
     # changes): a blend of the terms' normals over this relative gap (0: the dominating
     # term alone, the paper, whose normal jumps at the crossing).

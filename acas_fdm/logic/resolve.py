@@ -789,15 +789,33 @@ def commands(
             raise ValueError("the mvp and vo baselines take the dense pair layout only")
         return baseline(traffic, plan, att, params, u_max_mps2, range_m)
     avo = avoidance(traffic, params, u_max_mps2, range_m, layout)
+    att_max: F64 | float = params.att_accel_max_mps2
+    att_avoiding: F64 | float = params.att_accel_avoiding_mps2
+    if params.att_crowd_accel_max_mps2 > 0.0 and params.resolver is Resolver.SFF:
+        seen = avo.visible.sum(axis=-1) > params.crowd_blend_visible
+        if seen.any():
+            crowd = replace(params, att_accel_max_mps2=params.att_crowd_accel_max_mps2)
+            att_crowd = attractive_force(
+                traffic.pos_m,
+                traffic.vel_mps,
+                plan.target_m,
+                plan.has_target,
+                plan.speed_mps,
+                plan.planned_vs_mps,
+                crowd,
+                plan.leg_start_m,
+                course,
+            )
+            att = np.where(seen[..., None], att_crowd, att)
+            att_max = np.where(seen, params.att_crowd_accel_max_mps2, att_max)
+            att_avoiding = np.where(seen, params.att_crowd_accel_avoiding_mps2, att_avoiding)
     if (
         params.att_accel_avoiding_mps2 < params.att_accel_max_mps2
         and params.resolver is not Resolver.NONE
     ):
         threat = np.where(avo.pair_force.any(axis=-1), avo.potential.u, 0.0).max(axis=-1)
         level = np.clip(threat / u_max_mps2, 0.0, 1.0)
-        cap = params.att_accel_max_mps2 - level * (
-            params.att_accel_max_mps2 - params.att_accel_avoiding_mps2
-        )
+        cap = att_max - level * (att_max - att_avoiding)
         norm = _norm3(att)
         att = att * np.where(norm > cap, cap / np.where(norm > 0.0, norm, 1.0), 1.0)[..., None]
     held = None
