@@ -237,6 +237,8 @@ LOGIC_OPTIONS = [
         vertical_band_max_visible=2,
         vertical_band_seen_m=500.0,
         hold_level_miss_h0=1.0,
+        att_crowd_accel_max_mps2=2.0,
+        att_crowd_accel_avoiding_mps2=1.0,
     ),
     LogicParams(crowd_blend_rad=0.5, adaptive_blend_rad=0.2, vertical_band_on_plan=BandOnPlan.HOLD),
 ]

@@ -136,3 +136,42 @@ def test_a_descent_that_reaches_the_level_long_after_the_cpa_is_not_held() -> No
     # criterion, not with 0.5 h0.
     assert _hold(1900.0, 0.0, 1.0, 12.0) == _hold(1900.0, 0.0, 0.0, 12.0)
     assert _hold(1900.0, 0.0, 0.5, 12.0) < _hold(1900.0, 0.0, 1.0, 12.0)
+
+
+# A crowd's attraction caps.
+ATT = replace(PARAMS, att_crowd_accel_max_mps2=2.0, att_crowd_accel_avoiding_mps2=1.0)
+
+
+def _turn_back(third: bool) -> tuple[np.ndarray, Traffic]:
+    """An aircraft whose waypoint is 10 NM behind its right wing (the attraction turns it
+    at its cap), with, if ``third``, two aircraft in sight 30 NM away, 20,000 ft above and below (no threats)."""
+    pos = [[0.0, 0.0, Z0]]
+    vel = [[0.0, V, 0.0]]
+    if third:
+        pos += [[-30.0 * NM, 0.0, Z0 + 20000.0 * FT], [30.0 * NM, 0.0, Z0 - 20000.0 * FT]]
+        vel += [[0.0, V, 0.0], [0.0, V, 0.0]]
+    t = _traffic(pos, vel)
+    n = len(pos)
+    plan = Plan(
+        target_m=np.array([[10.0 * NM, -10.0 * NM, Z0]] * n),
+        has_target=np.ones(n, dtype=bool),
+        speed_mps=np.full(n, V),
+        planned_vs_mps=np.full(n, 10.0),
+    )
+    cmd, _ = commands(t, plan, ATT, np.full(n, 3.0))
+    base, _ = commands(t, plan, PARAMS, np.full(n, 3.0))
+    return np.stack([base[0], cmd[0]]), t
+
+
+def test_the_crowd_attraction_leaves_an_aircraft_alone_untouched() -> None:
+    (base, cmd), _ = _turn_back(False)
+    np.testing.assert_array_equal(cmd, base)
+    assert np.linalg.norm(base) == pytest.approx(PARAMS.att_accel_max_mps2)
+
+
+def test_an_aircraft_that_sees_a_crowd_turns_back_harder() -> None:
+    (base, cmd), _ = _turn_back(True)
+    assert np.linalg.norm(base) == pytest.approx(PARAMS.att_accel_max_mps2)
+    assert np.linalg.norm(cmd) == pytest.approx(2.0)
+    # The same direction, only a larger cap.
+    np.testing.assert_allclose(cmd / np.linalg.norm(cmd), base / np.linalg.norm(base), atol=1e-12)
