@@ -299,6 +299,16 @@ VARIANTS: dict[str, dict[str, Any]] = {
         "att_crowd_accel_max_mps2": 2.0,
         "att_crowd_accel_avoiding_mps2": 0.75,
     },
+    "cbc175": {
+        "crowd_blend_rad": 0.3,
+        "att_crowd_accel_max_mps2": 1.75,
+        "att_crowd_accel_avoiding_mps2": 0.875,
+    },
+    "cbc20_875": {
+        "crowd_blend_rad": 0.3,
+        "att_crowd_accel_max_mps2": 2.0,
+        "att_crowd_accel_avoiding_mps2": 0.875,
+    },
     "cbam25": {"crowd_blend_rad": 0.3, "att_accel_max_mps2": 2.5, "att_accel_avoiding_mps2": 1.25},
     "cb45": {"crowd_blend_rad": 0.45},
 }
