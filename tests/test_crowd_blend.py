@@ -144,7 +144,8 @@ ATT = replace(PARAMS, att_crowd_accel_max_mps2=2.0, att_crowd_accel_avoiding_mps
 
 def _turn_back(third: bool) -> tuple[np.ndarray, Traffic]:
     """An aircraft whose waypoint is 10 NM behind its right wing (the attraction turns it
-    at its cap), with, if ``third``, two aircraft in sight 30 NM away, 20,000 ft above and below (no threats)."""
+    at its cap), with, if ``third``, two aircraft in sight 30 NM away, 20,000 ft above and
+    below (no threats)."""
     pos = [[0.0, 0.0, Z0]]
     vel = [[0.0, V, 0.0]]
     if third:
