@@ -127,7 +127,7 @@ def test_the_band_on_the_plan_knows_only_the_plan(
         vz_plan = float(desired_vertical_speed(np.array((4000.0 - plan_ft) * FT), 10.0, PARAMS))
         lo = (vz_plan + GAIN * min(-band_m - gap_m, 0.0) - vz) / T_VS
         hi = (vz_plan + GAIN * max(band_m - gap_m, 0.0) - vz) / T_VS
-        if lo <= demand <= hi:
+        if lo + 1e-9 <= demand <= hi - 1e-9:  # (clear of the edges' rounding)
             assert out == demand
 
 
