@@ -160,8 +160,29 @@ def test_permutation_invariance(traffic: Traffic, rnd: object) -> None:
     np.testing.assert_allclose(b, a[perm], atol=1e-9)
 
 
+# The example that failed (hypothesis 6.177, CI): a passive aircraft flying exactly as the
+# cooperative one (w ~ 1e-43) decided by the sign of q's rounding whether the cooperative one
+# had "another threat", which switched its release of a third pair on and off under a 3 m
+# translation. The crowd's test now judges diverging as the avoidance does (q beyond the
+# guard), whatever the rounding.
+FORMATION = Traffic(
+    pos_m=np.array(
+        [[-7458.0, -4460.0, 7620.0], [-13357.0, -92.0, 7620.0],
+         [-1.77204633e-16, 2670.0, 7902.0], [0.0, 1552.0, 10668.0]]
+    ),
+    vel_mps=np.array(
+        [[-194.498241, -167.986411, 20.0], [0.0, 129.0, 0.0], [0.0, 129.0, 0.0],
+         [1.80767502e-43, 129.0, 0.0]]
+    ),
+    acc_mps2=np.zeros((4, 3)),
+    cooperative=np.array([False, False, False, True]),
+    address=np.array([0, 1, 2, 3]),
+)  # fmt: skip
+
+
 @settings(max_examples=100, deadline=None)
 @given(fleets(), coords(-50 * NM, 50 * NM), coords(-50 * NM, 50 * NM), coords(-3000.0, 3000.0))
+@example(FORMATION, 3.0, 0.0, 0.0)
 def test_translation_invariance(traffic: Traffic, dx: float, dy: float, dz: float) -> None:
     n = len(traffic.pos_m)
     a = avoidance(traffic, PARAMS, umax(n)).force

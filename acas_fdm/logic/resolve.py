@@ -653,7 +653,10 @@ def release(
     # into conflict by the forces of the others.
     threat = (u_raw > 0.0) & visible & pp.offdiag
     if params.ignore_diverging:
-        threat &= pp.q <= 0.0
+        # Not diverging beyond rounding, as the avoidance itself judges it: a pair flying
+        # alike (w ~ 0, q the rounding of the positions) is not in or out of the crowd by
+        # the sign of that rounding (a translation of 3 m flipped it: the property test).
+        threat &= pp.q <= params.grad_guard * pp.d * np.sqrt(w_dw(pp, params))
     if params.crowd_by_miss:
         threat &= fade > 0.0  # only traffic it will conflict with
     count = threat.sum(axis=-1)
