@@ -776,17 +776,21 @@ def commands(
             [course * plan.speed_mps[..., None], traffic.vel_mps[..., 2:3]], axis=-1
         )
         traffic = replace(traffic, plan_vel_mps=planned)
-    att = attractive_force(
-        traffic.pos_m,
-        traffic.vel_mps,
-        plan.target_m,
-        plan.has_target,
-        plan.speed_mps,
-        plan.planned_vs_mps,
-        params,
-        plan.leg_start_m,
-        course,
-    )
+
+    def attraction(p: LogicParams) -> F64:
+        return attractive_force(
+            traffic.pos_m,
+            traffic.vel_mps,
+            plan.target_m,
+            plan.has_target,
+            plan.speed_mps,
+            plan.planned_vs_mps,
+            p,
+            plan.leg_start_m,
+            course,
+        )
+
+    att = attraction(params)
     if params.resolver in (Resolver.MVP, Resolver.VO):
         if layout is not None and not layout.dense:
             raise ValueError("the mvp and vo baselines take the dense pair layout only")
@@ -798,17 +802,7 @@ def commands(
         seen = avo.visible.sum(axis=-1) > params.crowd_blend_visible
         if seen.any():
             crowd = replace(params, att_accel_max_mps2=params.att_crowd_accel_max_mps2)
-            att_crowd = attractive_force(
-                traffic.pos_m,
-                traffic.vel_mps,
-                plan.target_m,
-                plan.has_target,
-                plan.speed_mps,
-                plan.planned_vs_mps,
-                crowd,
-                plan.leg_start_m,
-                course,
-            )
+            att_crowd = attraction(crowd)
             att = np.where(seen[..., None], att_crowd, att)
             att_max = np.where(seen, params.att_crowd_accel_max_mps2, att_max)
             att_avoiding = np.where(seen, params.att_crowd_accel_avoiding_mps2, att_avoiding)
