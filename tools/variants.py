@@ -197,6 +197,22 @@ VARIANTS: dict[str, dict[str, Any]] = {
     },
     # The whole logic with a larger repulsive share, and a 1400 ft band for every aircraft
     # (``vertical_band_max_threats = 0``) around the plan's span (b14) or the plan (p14).
+    # Round 43: the same reaction volumes (k = 10, tau1 = 600 s) with a longer detection
+    # range (the polygon's MVP reference sees the whole polygon, 200 NM): how much of the
+    # polygon's vertical excursions is owed to seeing a head-on intruder only 171 s out.
+    **{
+        f"{pre}r{r}x": {
+            **extra,
+            "range_nm": float(r),
+            "threshold_rule": "explicit",
+            "ratio_k": 10.0,
+        }
+        for r in (60, 80, 120)
+        for pre, extra in {
+            "": {},
+            "h_": {"hold_level_when_threatened": False, "vertical_split_rate_mps": 0.0},
+        }.items()
+    },
     "rb10": {"repulsive_blend_rad": 1.0},
     "rb10b14": {
         "repulsive_blend_rad": 1.0,
