@@ -241,6 +241,9 @@ LOGIC_OPTIONS = [
         att_crowd_accel_avoiding_mps2=1.0,
     ),
     LogicParams(crowd_blend_rad=0.5, adaptive_blend_rad=0.2, vertical_band_on_plan=BandOnPlan.HOLD),
+    # Round 43's: pairs kept apart vertically released, their gaps held.
+    LogicParams(release_vertical_gap=True),
+    LogicParams(release_vertical_gap=True, vertical_band_max_threats=0, vertical_band_m=600.0),
 ]
 
 

@@ -54,10 +54,11 @@ def fleets(draw: st.DrawFn, n_min: int = 2, n_max: int = 5) -> Traffic:
 
 def option_params() -> st.SearchStrategy[LogicParams]:
     return st.builds(
-        lambda sign, tie, lvl, rule, rng, rel, blend, by_miss: replace(
+        lambda sign, tie, lvl, rule, rng, rel, blend, by_miss, gap: replace(
             PARAMS, sign_by=sign, tie_break=tie, level_off=lvl, threshold_rule=rule,
             range_m=rng * NM, release_miss_low=rel[0], release_miss_high=rel[1],
             release_isolated_only=rel[2], normal_blend=blend, passive_by_miss=by_miss,
+            release_vertical_gap=gap,
         ),
         st.sampled_from(list(SignBy)),
         st.sampled_from(list(TieBreak)),
@@ -66,6 +67,7 @@ def option_params() -> st.SearchStrategy[LogicParams]:
         st.floats(20.0, 60.0),
         st.sampled_from([(0.0, 0.0, False), (1.0, 1.5, True), (1.0, 1.5, False), (0.5, 2.5, True)]),
         st.sampled_from([0.0, 0.05, 0.2]),
+        st.booleans(),
         st.booleans(),
     )  # fmt: skip
 

@@ -213,6 +213,120 @@ VARIANTS: dict[str, dict[str, Any]] = {
             "h_": {"hold_level_when_threatened": False, "vertical_split_rate_mps": 0.0},
         }.items()
     },
+    **{
+        f"x_{name}": {"hold_level_when_threatened": False, "vertical_split_rate_mps": 0.0, **extra}
+        for name, extra in {
+            "ad5": {"adaptive_blend_rad": 0.5},
+            "ad10": {"adaptive_blend_rad": 1.0},
+            "ad15": {"adaptive_blend_rad": 1.5},
+            "rb6ad5": {"repulsive_blend_rad": 0.6, "adaptive_blend_rad": 0.5},
+            "rb6ad10": {"repulsive_blend_rad": 0.6, "adaptive_blend_rad": 1.0},
+            "rb10ad5": {"repulsive_blend_rad": 1.0, "adaptive_blend_rad": 0.5},
+            "cb3": {"crowd_blend_rad": 0.3},
+            "cb7": {"crowd_blend_rad": 0.7},
+            "cb7ad5": {"crowd_blend_rad": 0.7, "adaptive_blend_rad": 0.5},
+        }.items()
+    },
+    **{
+        f"y_{name}": {
+            "vertical_band_ft": 1400.0,
+            "vertical_band_max_threats": 0,
+            "vertical_band_on_plan": "all",
+            **extra,
+        }
+        for name, extra in {
+            "ad5": {"adaptive_blend_rad": 0.5},
+            "ad10": {"adaptive_blend_rad": 1.0},
+            "ad7": {"adaptive_blend_rad": 0.7},
+            "rb6ad5": {"repulsive_blend_rad": 0.6, "adaptive_blend_rad": 0.5},
+            "rb45ad5": {"repulsive_blend_rad": 0.45, "adaptive_blend_rad": 0.5},
+            "ad10nh": {"adaptive_blend_rad": 1.0, "hold_level_when_threatened": False},
+            "ad5nh": {"adaptive_blend_rad": 0.5, "hold_level_when_threatened": False},
+            "cb7": {"crowd_blend_rad": 0.7},
+            "cb3ad5": {"crowd_blend_rad": 0.3, "adaptive_blend_rad": 0.5},
+        }.items()
+    },
+    **{
+        f"z_{name}": {
+            "vertical_band_max_threats": 0,
+            "vertical_band_on_plan": "all",
+            **extra,
+        }
+        for name, extra in {
+            "b19ad7": {"vertical_band_ft": 1900.0, "adaptive_blend_rad": 0.7},
+            "b19": {"vertical_band_ft": 1900.0},
+            "b19ad7aa10": {
+                "vertical_band_ft": 1900.0,
+                "adaptive_blend_rad": 0.7,
+                "att_accel_avoiding_mps2": 1.0,
+            },
+            "b14ad7aa10": {
+                "vertical_band_ft": 1400.0,
+                "adaptive_blend_rad": 0.7,
+                "att_accel_avoiding_mps2": 1.0,
+            },
+            "b14ad7aa15": {
+                "vertical_band_ft": 1400.0,
+                "adaptive_blend_rad": 0.7,
+                "att_accel_avoiding_mps2": 1.5,
+            },
+            "b14ad7nr": {
+                "vertical_band_ft": 1400.0,
+                "adaptive_blend_rad": 0.7,
+                "release_isolated_only": False,
+            },
+        }.items()
+    },
+    **{
+        f"w_{name}": extra
+        for name, extra in {
+            "ad3": {"adaptive_blend_rad": 0.3},
+            "ad5": {"adaptive_blend_rad": 0.5},
+            "ad7": {"adaptive_blend_rad": 0.7},
+            "ad10": {"adaptive_blend_rad": 1.0},
+            "cb3v2": {"crowd_blend_rad": 0.3, "crowd_blend_visible": 2},
+            "cb6v2": {"crowd_blend_rad": 0.6, "crowd_blend_visible": 2},
+        }.items()
+    },
+    **{
+        f"u_{name}": {"adaptive_blend_rad": 0.5, **extra}
+        for name, extra in {
+            "ca": {"att_crowd_accel_max_mps2": 2.0, "att_crowd_accel_avoiding_mps2": 0.75},
+            "ca10": {"att_crowd_accel_max_mps2": 2.0, "att_crowd_accel_avoiding_mps2": 1.0},
+            "ca15": {"att_crowd_accel_max_mps2": 2.0, "att_crowd_accel_avoiding_mps2": 1.5},
+            "aa10": {"att_accel_avoiding_mps2": 1.0},
+            "aa15": {"att_accel_avoiding_mps2": 1.5},
+            "ad4": {"adaptive_blend_rad": 0.4},
+            "ad4aa10": {"adaptive_blend_rad": 0.4, "att_accel_avoiding_mps2": 1.0},
+        }.items()
+    },
+    **{
+        f"u_{name}": {"adaptive_blend_rad": 0.5, **extra}
+        for name, extra in {
+            "ca30": {"att_crowd_accel_max_mps2": 3.0, "att_crowd_accel_avoiding_mps2": 0.75},
+            "ca30_10": {"att_crowd_accel_max_mps2": 3.0, "att_crowd_accel_avoiding_mps2": 1.0},
+            "ad6ca": {
+                "adaptive_blend_rad": 0.6,
+                "att_crowd_accel_max_mps2": 2.0,
+                "att_crowd_accel_avoiding_mps2": 0.75,
+            },
+            "cacb3": {
+                "att_crowd_accel_max_mps2": 2.0,
+                "att_crowd_accel_avoiding_mps2": 0.75,
+                "crowd_blend_rad": 0.3,
+            },
+            "ca_85": {"att_crowd_accel_max_mps2": 2.0, "att_crowd_accel_avoiding_mps2": 0.85},
+        }.items()
+    },
+    # Round 43: pairs kept apart vertically (adjacent flight levels) released, gaps held.
+    "gap": {"release_vertical_gap": True},
+    "gapcbca": {
+        "release_vertical_gap": True,
+        "crowd_blend_rad": 0.3,
+        "att_crowd_accel_max_mps2": 2.0,
+        "att_crowd_accel_avoiding_mps2": 0.75,
+    },
+    "gapri": {"release_vertical_gap": True, "release_isolated_only": False},
     "rb10": {"repulsive_blend_rad": 1.0},
     "rb10b14": {
         "repulsive_blend_rad": 1.0,
@@ -362,6 +476,21 @@ SETS: dict[str, dict[str, Any]] = {
     "poly16": {"base": "convergence-16.toml", "seeds": 10, "resolvers": ["sff"]},
     "poly32": {"base": "convergence-32.toml", "seeds": 10, "resolvers": ["sff"]},
     "poly100": {"base": "convergence-100.toml", "seeds": 10, "resolvers": ["sff"]},
+    # Random en-route traffic at the shipped density (one aircraft per 625 NM^2, level on
+    # the semicircular rule, 20 % passive): 300 aircraft for 30 minutes, seeds 0-9.
+    "traffic": {
+        "base": "traffic-1000.toml",
+        "seeds": 10,
+        "resolvers": ["sff"],
+        "vary": {'"generator.n"': "[300]", '"duration_s"': "[1800.0]"},
+    },
+    # The same draws unequipped (the logic plays no part: fly it with ``best`` only).
+    "traffic-none": {
+        "base": "traffic-1000.toml",
+        "seeds": 10,
+        "resolvers": ["none"],
+        "vary": {'"generator.n"': "[300]", '"duration_s"': "[1800.0]"},
+    },
     "fig11": {
         "base": "convergence-8.toml",
         "seeds": 10,
@@ -514,6 +643,8 @@ def _polygon_row(runs: pd.DataFrame, config: str, group: str | None) -> list[dic
                 "runs": len(sub),
                 "runs_with_los": int((sub["los"] > 0).sum()),
                 "los_pairs": int(sub["los"].sum()),
+                # pairs with an equipped (cooperative) aircraft
+                "los_equipped": int(sub["los_equipped"].sum()),
                 "nmac": int(sub["nmac"].sum()),
                 "mean_dev_pct": round(float(sub["mean_deviation_pct"].mean()), 2),
                 "alt_dev_max_ft": round(float(sub["max_alt_dev_ft"].max())),

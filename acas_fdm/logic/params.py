@@ -14,6 +14,13 @@ from numpy.typing import NDArray
 F64 = NDArray[np.float64]
 
 
+# A vertical distance within this of the vertical minimum counts as at the minimum, which
+# keeps separation: flight levels converted from feet are multiples of the 1000 ft minimum
+# only to the rounding (FL300 - FL290 = 304.7999999999993 m, FL310 - FL300 =
+# 304.8000000000011 m). The separation monitor and the logic's vertical-gap release use it.
+SEPARATION_TOLERANCE_M = 1e-6
+
+
 class ThresholdRule(Enum):
     """How the reaction thresholds p1 = k p0 follow from the detection range R."""
 
@@ -193,6 +200,16 @@ class LogicParams:
     # Release only pairs alone: neither aircraft has any other threat (a potential > 0,
     # closing); in a crowd every pair keeps its force.
     release_isolated_only: bool = True
+    # Release of pairs kept apart vertically: a pair whose straight-line prediction keeps
+    # it at least v0 apart vertically (to ``SEPARATION_TOLERANCE_M``) all the time it is
+    # within ``max(release_miss_high, 1) * h0`` horizontally cannot lose separation on
+    # that prediction (two aircraft level at adjacent flight levels, 1000 ft apart, the
+    # common case of en-route traffic): no force, whether in a crowd or not, and it is no
+    # threat to anybody's crowd, band or split. Symmetric in (i, j) bit for bit (the
+    # same window and the opposite gaps). A vertical manoeuvre of either that closes the
+    # gap ends the release on the next cycle. False: off (the paper: 1000 ft apart is
+    # the edge of the protection volume, and every crossing at adjacent levels is avoided).
+    release_vertical_gap: bool = False
     # What makes a crowd (for ``release_isolated_only`` and ``vertical_band_max_threats``):
     # False, any other threat (a potential > 0, closing); True, only another threat the
     # aircraft will conflict with, its predicted miss under ``release_miss_high`` h0 (the

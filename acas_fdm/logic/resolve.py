@@ -33,6 +33,7 @@ from acas_fdm.logic.field import (
 )
 from acas_fdm.logic.pairs import G, Layout, dense
 from acas_fdm.logic.params import (
+    SEPARATION_TOLERANCE_M,
     BandOnPlan,
     FleeBy,
     LevelOff,
@@ -102,6 +103,11 @@ class Avoidance:
     pairs: PairParameters
     potential: Potential
     visible: B  # (N, N) within the detection range
+    # (N, N) pairs kept apart vertically (``release_vertical_gap``; None: off), and the
+    # pairs whose vertical gap the own aircraft must not close (at least v0 apart now and
+    # within the horizontal window: :func:`vertical_gap_kept`)
+    separated: B | None = None
+    gap_held: B | None = None
 
 
 def _norm3(v: F64) -> F64:
@@ -171,7 +177,10 @@ def avoidance(
         dw = np.sqrt(w_dw(pp, params))
         avoiding &= pp.q <= params.grad_guard * pp.d * dw
     levels = release_levels(traffic, pp, params)
-    fade = release(pp, pp, pot.u_raw, visible, params, levels)
+    separated, gap_held = (
+        vertical_gap_kept(pp, params) if params.release_vertical_gap else (None, None)
+    )
+    fade = release(pp, pp, pot.u_raw, visible, params, levels, separated)
     extra_blend = None
     if params.crowd_blend_rad != 0.0 and params.resolver is Resolver.SFF:
         seen = visible.sum(axis=-1) > params.crowd_blend_visible
@@ -191,6 +200,8 @@ def avoidance(
             pairs=pp,
             potential=pot,
             visible=visible,
+            separated=separated,
+            gap_held=gap_held,
         )
     if not compact:
         pair_force, mode = _pair_forces(
@@ -225,7 +236,14 @@ def avoidance(
         cap = u_max_mps2[..., None]
         force = np.where(norm > cap, force * cap / np.where(norm > 0.0, norm, 1.0), force)
     return Avoidance(
-        force=force, pair_force=pair_force, mode=mode, pairs=pp, potential=pot, visible=visible
+        force=force,
+        pair_force=pair_force,
+        mode=mode,
+        pairs=pp,
+        potential=pot,
+        visible=visible,
+        separated=separated,
+        gap_held=gap_held,
     )
 
 
@@ -633,6 +651,41 @@ def predicted_miss2(pp: PairParameters, params: LogicParams, levels: Levels | No
     return best
 
 
+def vertical_gap_kept(pp: PairParameters, params: LogicParams) -> tuple[B, B]:
+    """(N, K) pairs whose straight-line prediction keeps them at least v0 apart
+    vertically (to ``SEPARATION_TOLERANCE_M``) over the whole time they are within
+    ``max(release_miss_high, 1) * h0`` horizontally (from now on; a pair never that near
+    horizontally is not one: the miss release is for it), and those with the pairs at
+    least v0 apart now that will be within that window (whose gap nobody may close:
+    :func:`vertical_gap_hold`). The vertical gap is linear in time, so the window's two
+    ends decide. Symmetric in (i, j) bit for bit: (j, i) has ``-r``, ``-w``, the same
+    window and the opposite gaps."""
+    rx, ry, rz = pp.r[..., 0], pp.r[..., 1], pp.r[..., 2]
+    wx, wy, wz = pp.w[..., 0], pp.w[..., 1], pp.w[..., 2]
+    h = max(params.release_miss_high, 1.0) * params.h0_m
+    a = wx * wx + wy * wy
+    b = rx * wx + ry * wy
+    c = rx * rx + ry * ry - h * h
+    disc = b * b - a * c
+    moving = a > 0.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        root = np.sqrt(np.maximum(disc, 0.0))
+        t_in = np.where(moving, (-b - root) / np.where(moving, a, 1.0), 0.0)
+        t_out = np.where(moving, (-b + root) / np.where(moving, a, 1.0), np.inf)
+    # Within the horizontal window at some time from now on: now inside, or entering.
+    near = np.where(moving, (disc > 0.0) & (t_out > 0.0), c < 0.0)
+    t_in = np.maximum(t_in, 0.0)
+    z_in = rz + wz * t_in
+    # A window without end (no horizontal motion): kept apart only if not closing.
+    z_out = np.where(np.isfinite(t_out), rz + wz * np.where(np.isfinite(t_out), t_out, 0.0), rz)
+    stays = np.isfinite(t_out) | (rz * wz >= 0.0)
+    gap = params.v0_m - SEPARATION_TOLERANCE_M
+    same_side = ((z_in >= gap) & (z_out >= gap)) | ((z_in <= -gap) & (z_out <= -gap))
+    near &= pp.offdiag
+    separated = near & stays & same_side
+    return separated, separated | (near & (np.abs(rz) >= gap))
+
+
 def release(
     pp: PairParameters,
     judged: PairParameters,
@@ -640,11 +693,16 @@ def release(
     visible: B,
     params: LogicParams,
     levels: Levels | None = None,
+    separated: B | None = None,
 ) -> F64 | None:
     """(N, N) factor on each pair's force (:func:`release_fade` of the pairs ``judged``,
     the actual ones or as if flying level; ``levels``: with the intent), 1 for pairs in a
-    crowd when ``release_isolated_only``; None when the release is off. Symmetric in
-    (i, j)."""
+    crowd when ``release_isolated_only``, 0 for the pairs ``separated`` (kept apart
+    vertically: :func:`vertical_gap_kept`, crowd or not; they are nobody's threat);
+    None when the release is off. Symmetric in (i, j)."""
+    if separated is not None:
+        rest = release(pp, judged, u_raw, visible & ~separated, params, levels)
+        return np.where(separated, 0.0, 1.0 if rest is None else rest)
     fade = release_fade(judged, params, levels)
     if fade is None or not params.release_isolated_only:
         return fade
@@ -713,6 +771,8 @@ def vertical_band(
         on_plan = True if held is None else ~held
     if params.vertical_band_max_threats > 0:
         threat = (avo.potential.u_raw > 0.0) & avo.visible & (avo.pairs.q <= 0.0)
+        if avo.separated is not None:
+            threat &= ~avo.separated
         if params.crowd_by_miss:
             fade = release_fade(avo.pairs, params)
             if fade is not None:
@@ -879,7 +939,37 @@ def commands(
             demand = (target - vz) / params.att_vs_time_constant_s
             att = att.copy()
             att[..., 2] = np.where(splitting, demand, att[..., 2])
-    return vertical_band(att + avo.force, traffic, plan, params, avo, held), avo
+    out = vertical_band(att + avo.force, traffic, plan, params, avo, held)
+    if avo.gap_held is not None:
+        out = vertical_gap_hold(out, traffic, params, avo)
+    return out, avo
+
+
+def vertical_gap_hold(
+    accel_mps2: F64, traffic: Traffic, params: LogicParams, avo: Avoidance
+) -> F64:
+    """The commands with their vertical part clipped so that a cooperative aircraft never
+    closes the vertical gap to traffic at least v0 above or below it that will come
+    within the horizontal window of ``release_vertical_gap`` (in the detection range):
+    towards it at most half the altitude gain times the gap beyond v0 (both may close in
+    at once), so not at all at exactly v0 (two aircraft at adjacent flight levels both
+    hold their levels while they cross; each decides alone, from the same pair). Away
+    from it, and horizontally, free; a pair already within v0 is the avoidance's."""
+    assert avo.gap_held is not None
+    sep = avo.gap_held & avo.visible
+    sep &= traffic.cooperative[..., :, None]
+    if not sep.any():
+        return accel_mps2
+    rz = avo.pairs.r[..., 2]  # z_j - z_i
+    # Half the gain: both aircraft of a pair may close in on each other at once.
+    room = 0.5 * params.att_alt_gain_per_s * np.maximum(np.abs(rz) - params.v0_m, 0.0)
+    hi = np.where(sep & (rz > 0.0), room, np.inf).min(axis=-1)
+    lo = -np.where(sep & (rz < 0.0), room, np.inf).min(axis=-1)
+    vz = traffic.vel_mps[..., 2]
+    t = params.att_vs_time_constant_s
+    out = accel_mps2.copy()
+    out[..., 2] = np.clip(accel_mps2[..., 2], (lo - vz) / t, (hi - vz) / t)
+    return out
 
 
 def baseline(
@@ -989,6 +1079,8 @@ def vertical_split(
         & traffic.cooperative[..., :, None]
         & (np.abs(r[..., 2]) < params.vertical_split_band_m)
     )
+    if avo.separated is not None:
+        candidate &= ~avo.separated
     shape = traffic.pos_m.shape[:-1]
     if not candidate.any():
         # No pair can weigh: nobody splits (and no sense is computed).
@@ -1071,6 +1163,9 @@ def _split_rows(
         assert lay.reverse is not None
         index = np.take(lay.index.reshape(n_all, k), aircraft, axis=0)
         rev = np.take(lay.reverse.reshape(n_all, k), aircraft, axis=0)
+    # What the split sees: every visible pair but those kept apart vertically (no threat,
+    # nobody's crowd).
+    seen = avo.visible if avo.separated is None else avo.visible & ~avo.separated
     # The pair vectors and scalars in one gather, the masks in another (views of them).
     vel_oth = pp.vel_oth
     if vel_oth.shape != pp.r.shape:
@@ -1078,9 +1173,7 @@ def _split_rows(
     floats = take_rows(
         np.concatenate([pp.r, pp.w, pp.dr, vel_oth, pp.d2[..., None], pp.d[..., None]], axis=-1)
     )
-    masks = take_rows(
-        np.stack(np.broadcast_arrays(avo.visible, candidate, coop_oth, pp.offdiag), axis=-1)
-    )
+    masks = take_rows(np.stack(np.broadcast_arrays(seen, candidate, coop_oth, pp.offdiag), axis=-1))
     sub = Layout(
         1,
         index=np.take(row_of, index).reshape(m, 1, k),
