@@ -127,7 +127,12 @@ def test_the_masks_are_symmetric_bit_for_bit(aircraft: list[Any]) -> None:
     pos = np.array([[x * NM, y * NM, Z0 + z * FT] for x, y, z, *_ in aircraft])
     vel = np.array([[s * KT * np.sin(h), s * KT * np.cos(h), vz] for *_, h, s, vz in aircraft])
     pp = pair_parameters(pos, vel, GAP, dense(len(pos)))
-    separated, held = vertical_gap_kept(pp, GAP)
+    separated, held = vertical_gap_kept(pp, GAP, vel)
+    level = replace(GAP, release_gap_level_mps=0.5)
+    separated_level, held_level = vertical_gap_kept(pp, level, vel)
+    assert np.array_equal(separated_level, separated_level.T)
+    assert not (separated_level & ~separated).any()  # fewer pairs, the level ones only
+    assert not (held_level & ~held).any()
     assert np.array_equal(separated, separated.T)
     assert np.array_equal(held, held.T)
     assert not separated.diagonal().any() and not held.diagonal().any()

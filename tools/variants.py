@@ -327,6 +327,29 @@ VARIANTS: dict[str, dict[str, Any]] = {
         "att_crowd_accel_avoiding_mps2": 0.75,
     },
     "gapri": {"release_vertical_gap": True, "release_isolated_only": False},
+    "ri": {"release_isolated_only": False},
+    **{
+        name: {"release_vertical_gap": True, "release_gap_level_mps": 0.5, **extra}
+        for name, extra in {
+            "gapl": {},
+            "gaplri": {"release_isolated_only": False},
+            "gaplnh": {"release_gap_hold": False},
+            "gaplrinh": {"release_isolated_only": False, "release_gap_hold": False},
+        }.items()
+    },
+    "gapnh": {"release_vertical_gap": True, "release_gap_hold": False},
+    "gaprinh": {
+        "release_vertical_gap": True,
+        "release_isolated_only": False,
+        "release_gap_hold": False,
+    },
+    "gapricbca": {
+        "release_vertical_gap": True,
+        "release_isolated_only": False,
+        "crowd_blend_rad": 0.3,
+        "att_crowd_accel_max_mps2": 2.0,
+        "att_crowd_accel_avoiding_mps2": 0.75,
+    },
     "rb10": {"repulsive_blend_rad": 1.0},
     "rb10b14": {
         "repulsive_blend_rad": 1.0,

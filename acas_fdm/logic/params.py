@@ -210,6 +210,13 @@ class LogicParams:
     # gap ends the release on the next cycle. False: off (the paper: 1000 ft apart is
     # the edge of the protection volume, and every crossing at adjacent levels is avoided).
     release_vertical_gap: bool = False
+    # ... only for pairs whose two aircraft fly level, within this vertical speed (0:
+    # whatever their vertical speeds, on the prediction alone). A climb or descent
+    # through a crowd (a convergence, a split) is not a prediction to release a pair on.
+    release_gap_level_mps: float = 0.0
+    # ... and nobody closes the gap to traffic at least v0 away that will come within
+    # the window (``vertical_gap_hold``). False: the release alone.
+    release_gap_hold: bool = True
     # What makes a crowd (for ``release_isolated_only`` and ``vertical_band_max_threats``):
     # False, any other threat (a potential > 0, closing); True, only another threat the
     # aircraft will conflict with, its predicted miss under ``release_miss_high`` h0 (the

@@ -178,7 +178,7 @@ def avoidance(
         avoiding &= pp.q <= params.grad_guard * pp.d * dw
     levels = release_levels(traffic, pp, params)
     separated, gap_held = (
-        vertical_gap_kept(pp, params) if params.release_vertical_gap else (None, None)
+        vertical_gap_kept(pp, params, vel) if params.release_vertical_gap else (None, None)
     )
     fade = release(pp, pp, pot.u_raw, visible, params, levels, separated)
     extra_blend = None
@@ -651,7 +651,7 @@ def predicted_miss2(pp: PairParameters, params: LogicParams, levels: Levels | No
     return best
 
 
-def vertical_gap_kept(pp: PairParameters, params: LogicParams) -> tuple[B, B]:
+def vertical_gap_kept(pp: PairParameters, params: LogicParams, vel_mps: F64) -> tuple[B, B]:
     """(N, K) pairs whose straight-line prediction keeps them at least v0 apart
     vertically (to ``SEPARATION_TOLERANCE_M``) over the whole time they are within
     ``max(release_miss_high, 1) * h0`` horizontally (from now on; a pair never that near
@@ -683,6 +683,11 @@ def vertical_gap_kept(pp: PairParameters, params: LogicParams) -> tuple[B, B]:
     same_side = ((z_in >= gap) & (z_out >= gap)) | ((z_in <= -gap) & (z_out <= -gap))
     near &= pp.offdiag
     separated = near & stays & same_side
+    if params.release_gap_level_mps > 0.0:
+        # Both level (the own vertical speed, and the intruder's as the own sees it).
+        level = params.release_gap_level_mps
+        own_level = np.abs(vel_mps[..., :, None, 2]) <= level
+        separated &= own_level & (np.abs(pp.vel_oth[..., 2]) <= level)
     return separated, separated | (near & (np.abs(rz) >= gap))
 
 
@@ -940,7 +945,7 @@ def commands(
             att = att.copy()
             att[..., 2] = np.where(splitting, demand, att[..., 2])
     out = vertical_band(att + avo.force, traffic, plan, params, avo, held)
-    if avo.gap_held is not None:
+    if avo.gap_held is not None and params.release_gap_hold:
         out = vertical_gap_hold(out, traffic, params, avo)
     return out, avo
 
