@@ -24,7 +24,7 @@ from hypothesis import strategies as st
 from acas_fdm.io import parse_scenario
 from acas_fdm.logic.field import pair_parameters
 from acas_fdm.logic.pairs import dense
-from acas_fdm.logic.params import LogicParams
+from acas_fdm.logic.params import LogicParams, Resolver
 from acas_fdm.logic.resolve import Plan, Traffic, commands, vertical_gap_kept
 from acas_fdm.simulation import run
 from acas_fdm.units import FT, KT, NM
@@ -207,3 +207,15 @@ def test_an_adjacent_level_crossing_flown(tmp_path: Path) -> None:
     assert off["max_xtrack_nm"].max() > 0.5 or off["max_alt_dev_ft"].max() > 100.0
     conflict = _flown(True, 600.0, tmp_path)
     assert conflict["max_xtrack_nm"].max() > 0.5 or conflict["max_alt_dev_ft"].max() > 100.0
+
+
+def test_unequipped_flights_are_untouched() -> None:
+    """Without avoidance (the unequipped reference of every encounter set) the option
+    changes nothing: no hold on the attraction's climb into the level above."""
+    traffic, plan = _crossing(1000.0)
+    plan = replace(plan, target_m=plan.target_m + np.array([0.0, 0.0, 3000.0 * FT]))
+    none = replace(LogicParams(), resolver=Resolver.NONE)
+    accel_off, _ = commands(traffic, plan, none, np.full(2, 2.5))
+    accel_on, _ = commands(traffic, plan, replace(none, release_vertical_gap=True), np.full(2, 2.5))
+    assert accel_off[0, 2] > 0.1  # it does climb
+    np.testing.assert_array_equal(accel_on, accel_off)

@@ -945,7 +945,7 @@ def commands(
             att = att.copy()
             att[..., 2] = np.where(splitting, demand, att[..., 2])
     out = vertical_band(att + avo.force, traffic, plan, params, avo, held)
-    if avo.gap_held is not None and params.release_gap_hold:
+    if avo.gap_held is not None and params.release_gap_hold and params.resolver is Resolver.SFF:
         out = vertical_gap_hold(out, traffic, params, avo)
     return out, avo
 
