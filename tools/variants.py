@@ -338,6 +338,23 @@ VARIANTS: dict[str, dict[str, Any]] = {
         }.items()
     },
     "gapnh": {"release_vertical_gap": True, "release_gap_hold": False},
+    # A crowd's own release, with a wider margin (``release_crowd_miss_low`` / ``_high``).
+    **{
+        f"{pre}rc{lo:g}".replace(".", ""): {
+            **extra,
+            "release_crowd_miss_low": lo,
+            "release_crowd_miss_high": lo + 0.5,
+        }
+        for lo in (2.0, 2.5, 3.0, 4.0)
+        for pre, extra in {
+            "": {},
+            "gapl": {"release_vertical_gap": True, "release_gap_level_mps": 0.5},
+        }.items()
+    },
+    # A crowd only of the threats an aircraft will conflict with (``crowd_by_miss``).
+    "cm": {"crowd_by_miss": True},
+    "gapcm": {"release_vertical_gap": True, "crowd_by_miss": True},
+    "gaplcm": {"release_vertical_gap": True, "release_gap_level_mps": 0.5, "crowd_by_miss": True},
     "gaprinh": {
         "release_vertical_gap": True,
         "release_isolated_only": False,

@@ -200,6 +200,12 @@ class LogicParams:
     # Release only pairs alone: neither aircraft has any other threat (a potential > 0,
     # closing); in a crowd every pair keeps its force.
     release_isolated_only: bool = True
+    # ... and in a crowd, the same release with these thresholds instead (h0, scaled
+    # distance; ``release_crowd_miss_high <= release_crowd_miss_low``: off, a crowd's
+    # pairs keep their whole force). A wider margin where others push: traffic that will
+    # pass 12 NM away among eight neighbours is no threat, a neighbour of a roundabout is.
+    release_crowd_miss_low: float = 0.0
+    release_crowd_miss_high: float = 0.0
     # Release of pairs kept apart vertically: a pair whose straight-line prediction keeps
     # it at least v0 apart vertically (to ``SEPARATION_TOLERANCE_M``) all the time it is
     # within ``max(release_miss_high, 1) * h0`` horizontally cannot lose separation on

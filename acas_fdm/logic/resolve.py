@@ -725,7 +725,16 @@ def release(
     count = threat.sum(axis=-1)
     others_own = count[..., :, None] - threat
     others_oth = pp.layout.oth(count) - pp.layout.transpose(threat)
-    return np.where((others_own > 0) | (others_oth > 0), 1.0, fade)
+    crowd = (others_own > 0) | (others_oth > 0)
+    lo, hi = params.release_crowd_miss_low, params.release_crowd_miss_high
+    if hi > lo:
+        # The crowd's own release, with its wider margin.
+        crowd_fade = release_fade(
+            judged, replace(params, release_miss_low=lo, release_miss_high=hi), levels
+        )
+        assert crowd_fade is not None
+        return np.where(crowd, crowd_fade, fade)
+    return np.where(crowd, 1.0, fade)
 
 
 def release_fade(
