@@ -244,6 +244,7 @@ LOGIC_OPTIONS = [
     # Round 43's: pairs kept apart vertically released, their gaps held.
     LogicParams(release_vertical_gap=True),
     LogicParams(release_vertical_gap=True, vertical_band_max_threats=0, vertical_band_m=600.0),
+    LogicParams(release_crowd_miss_low=2.0, release_crowd_miss_high=2.5, release_gap_level_mps=0.5),
 ]
 
 

@@ -81,6 +81,31 @@ def test_release_isolated_only_keeps_crowds() -> None:
     assert not avoidance(t3, RELEASE, u).pair_force[0, 1].any()
 
 
+def test_a_crowd_releases_with_its_own_wider_margin() -> None:
+    """``release_crowd_miss_low/high``: in the same crowd, the pair predicted to miss by
+    2 h0 keeps its force with a crowd margin of 2.5-3 h0 and is released with 1.5-1.8."""
+    params = replace(RELEASE, release_isolated_only=True)
+    t = pair(2.0 * PARAMS.h0_m * np.sqrt(2.0))
+    v = 450.0 * KT
+    t3 = Traffic(
+        pos_m=np.vstack([t.pos_m, [0.0, 15 * NM, 10000.0]]),
+        vel_mps=np.vstack([t.vel_mps, [0.0, -v, 0.0]]),
+        acc_mps2=np.zeros((3, 3)),
+        cooperative=np.array([True, True, True]),
+        address=np.array([1, 2, 3]),
+    )
+    u = np.full(3, 3.0)
+    wide = replace(params, release_crowd_miss_low=2.5, release_crowd_miss_high=3.0)
+    kept, whole = avoidance(t3, wide, u).pair_force, avoidance(t3, params, u).pair_force
+    assert kept[0, 1].any()
+    np.testing.assert_array_equal(kept[0, 1], whole[0, 1])
+    np.testing.assert_array_equal(kept[1, 0], whole[1, 0])
+    narrow = replace(params, release_crowd_miss_low=1.5, release_crowd_miss_high=1.8)
+    got = avoidance(t3, narrow, u).pair_force
+    assert not got[0, 1].any() and not got[1, 0].any()
+    assert got[0, 2].any()  # the head-on threat of the crowd keeps its force
+
+
 @st.composite
 def passive_pairs(draw: st.DrawFn) -> Traffic:
     def f(lo: float, hi: float) -> float:
