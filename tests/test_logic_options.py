@@ -37,6 +37,18 @@ def pair(hmd_m: float, vmd_m: float = 0.0, coop: bool = True) -> Traffic:
     )
 
 
+def with_head_on_threat(t: Traffic) -> Traffic:
+    """``t`` and a third cooperative aircraft head-on to the own one, 15 NM ahead."""
+    v = 450.0 * KT
+    return Traffic(
+        pos_m=np.vstack([t.pos_m, [0.0, 15 * NM, 10000.0]]),
+        vel_mps=np.vstack([t.vel_mps, [0.0, -v, 0.0]]),
+        acc_mps2=np.zeros((3, 3)),
+        cooperative=np.array([True, True, True]),
+        address=np.array([1, 2, 3]),
+    )
+
+
 def test_release_fade_is_the_predicted_miss_in_h0() -> None:
     h0 = PARAMS.h0_m
     for miss_h0, expected in ((0.0, 1.0), (0.9, 1.0), (1.25, 0.5), (1.5, 0.0), (3.0, 0.0)):
@@ -67,14 +79,7 @@ def test_release_isolated_only_keeps_crowds() -> None:
     """A third aircraft threatening the own one: the released pair keeps its force."""
     params = replace(RELEASE, release_isolated_only=True)
     t = pair(2.0 * PARAMS.h0_m * np.sqrt(2.0))
-    v = 450.0 * KT
-    t3 = Traffic(
-        pos_m=np.vstack([t.pos_m, [0.0, 15 * NM, 10000.0]]),
-        vel_mps=np.vstack([t.vel_mps, [0.0, -v, 0.0]]),
-        acc_mps2=np.zeros((3, 3)),
-        cooperative=np.array([True, True, True]),
-        address=np.array([1, 2, 3]),
-    )
+    t3 = with_head_on_threat(t)
     u = np.full(3, 3.0)
     assert not avoidance(t, params, u[:2]).pair_force[0, 1].any()
     assert avoidance(t3, params, u).pair_force[0, 1].any()
@@ -86,14 +91,7 @@ def test_a_crowd_releases_with_its_own_wider_margin() -> None:
     2 h0 keeps its force with a crowd margin of 2.5-3 h0 and is released with 1.5-1.8."""
     params = replace(RELEASE, release_isolated_only=True)
     t = pair(2.0 * PARAMS.h0_m * np.sqrt(2.0))
-    v = 450.0 * KT
-    t3 = Traffic(
-        pos_m=np.vstack([t.pos_m, [0.0, 15 * NM, 10000.0]]),
-        vel_mps=np.vstack([t.vel_mps, [0.0, -v, 0.0]]),
-        acc_mps2=np.zeros((3, 3)),
-        cooperative=np.array([True, True, True]),
-        address=np.array([1, 2, 3]),
-    )
+    t3 = with_head_on_threat(t)
     u = np.full(3, 3.0)
     wide = replace(params, release_crowd_miss_low=2.5, release_crowd_miss_high=3.0)
     kept, whole = avoidance(t3, wide, u).pair_force, avoidance(t3, params, u).pair_force
