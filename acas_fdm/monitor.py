@@ -26,9 +26,6 @@ I64 = NDArray[np.int64]
 
 NMAC_H_M = 500.0 * FT
 NMAC_V_M = 100.0 * FT
-# A vertical distance within SEPARATION_TOLERANCE_M of a limit counts as at the limit,
-# which is not a loss (logic/params.py): without it two aircraft level at adjacent flight
-# levels lost separation on some pairs of levels (FL290 / FL300) and not on others.
 KINDS = ("los", "protection", "nmac")
 # Reversal thresholds: a bank reversal is a turn from beyond +5 deg of bank to beyond
 # -5 deg or back; a vertical-speed reversal from beyond +500 ft/min to beyond -500 ft/min
@@ -165,6 +162,9 @@ class SeparationMonitor:
         self._iu2 = np.concatenate([iu, iu, iu])
         self._ju2 = np.concatenate([ju, ju, ju])
         p = self.params
+        # A vertical distance within SEPARATION_TOLERANCE_M of a limit counts as at the
+        # limit, which is not a loss (logic/params.py): without it two aircraft level at
+        # adjacent flight levels lost separation on some pairs of levels (FL290 / FL300).
         self._limits = (
             np.concatenate([np.full(m, p.v0_m), np.full(m, NMAC_V_M), np.full(m, 2.0 * p.v0_m)])
             - SEPARATION_TOLERANCE_M

@@ -974,11 +974,8 @@ def vertical_gap_hold(
     sep &= traffic.cooperative[..., :, None]
     if not sep.any():
         return accel_mps2
-    rz = avo.pairs.r[..., 2]  # z_j - z_i
     # Half the gain: both aircraft of a pair may close in on each other at once.
-    room = 0.5 * params.att_alt_gain_per_s * np.maximum(np.abs(rz) - params.v0_m, 0.0)
-    hi = np.where(sep & (rz > 0.0), room, np.inf).min(axis=-1)
-    lo = -np.where(sep & (rz < 0.0), room, np.inf).min(axis=-1)
+    lo, hi = _room_bounds(sep, avo.pairs.r[..., 2], params.v0_m, 0.5 * params.att_alt_gain_per_s)
     vz = traffic.vel_mps[..., 2]
     t = params.att_vs_time_constant_s
     out = accel_mps2.copy()
@@ -1302,6 +1299,16 @@ def _split_of_rows(rows: _SplitRows, params: LogicParams) -> tuple[F64, F64]:
     return sense, total
 
 
+def _room_bounds(near: B, rz: F64, floor_m: float, gain_per_s: float) -> tuple[F64, F64]:
+    """(N,) bounds ``lo <= 0 <= hi`` of a vertical speed towards the pairs ``near``
+    (``rz = z_j - z_i``): towards each at most ``gain_per_s`` times its vertical gap
+    beyond ``floor_m``, not at all within it (inf where no pair bounds)."""
+    room = gain_per_s * np.maximum(np.abs(rz) - floor_m, 0.0)
+    hi = np.where(near & (rz > 0.0), room, np.inf).min(axis=-1)
+    lo = -np.where(near & (rz < 0.0), room, np.inf).min(axis=-1)
+    return lo, hi
+
+
 def _split_room(avo: Avoidance, params: LogicParams) -> tuple[F64, F64]:
     """(N,) bounds of the split's vertical speed (``LogicParams.split_room_m``): towards
     any visible aircraft within ``vertical_split_near_m`` horizontally, at most the altitude
@@ -1310,11 +1317,8 @@ def _split_room(avo: Avoidance, params: LogicParams) -> tuple[F64, F64]:
     pp = avo.pairs
     rx, ry, rz = pp.r[..., 0], pp.r[..., 1], pp.r[..., 2]
     near = avo.visible & (rx * rx + ry * ry < params.vertical_split_near_m**2)
-    gain = params.att_alt_gain_per_s
-    room = gain * np.maximum(np.abs(rz) - params.split_room_m, 0.0)
+    lo, hi = _room_bounds(near, rz, params.split_room_m, params.att_alt_gain_per_s)
     big = np.inf
-    hi = np.where(near & (rz > 0.0), room, big).min(axis=-1)
-    lo = -np.where(near & (rz < 0.0), room, big).min(axis=-1)
     if params.split_room_max_near > 0:
         # In a denser crowd the split needs all the vertical room there is: no bounds.
         crowd = near.sum(axis=-1) > params.split_room_max_near
