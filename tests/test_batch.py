@@ -245,6 +245,21 @@ LOGIC_OPTIONS = [
     LogicParams(release_vertical_gap=True),
     LogicParams(release_vertical_gap=True, vertical_band_max_threats=0, vertical_band_m=600.0),
     LogicParams(release_crowd_miss_low=2.0, release_crowd_miss_high=2.5, release_gap_level_mps=0.5),
+    # Round 44's: the crowd judged on the broadcast plans (a wider release, so that this
+    # sample's crowds keep some pairs avoiding).
+    LogicParams(
+        release_crowd_on_plan=True,
+        release_plan_vertical=True,
+        release_miss_low=2.5,
+        release_miss_high=3.0,
+    ),
+    LogicParams(
+        crowd_by_miss=True,
+        crowd_by_plan_miss=True,
+        release_crowd_on_plan=True,
+        release_miss_low=2.5,
+        release_miss_high=3.0,
+    ),
 ]
 
 

@@ -351,6 +351,33 @@ VARIANTS: dict[str, dict[str, Any]] = {
             "gapl": {"release_vertical_gap": True, "release_gap_level_mps": 0.5},
         }.items()
     },
+    # Round 44: a crowd's pairs released when they miss on their plans too.
+    "pl": {"release_crowd_on_plan": True},
+    "plgapl": {
+        "release_crowd_on_plan": True,
+        "release_vertical_gap": True,
+        "release_gap_level_mps": 0.5,
+    },
+    "plv": {"release_crowd_on_plan": True, "release_plan_vertical": True},
+    "plvgapl": {
+        "release_crowd_on_plan": True,
+        "release_plan_vertical": True,
+        "release_vertical_gap": True,
+        "release_gap_level_mps": 0.5,
+    },
+    **{
+        f"cmp{suffix}": {
+            "crowd_by_miss": True,
+            "crowd_by_plan_miss": True,
+            "release_plan_vertical": True,
+            **extra,
+        }
+        for suffix, extra in {
+            "": {},
+            "pl": {"release_crowd_on_plan": True},
+            "gapl": {"release_vertical_gap": True, "release_gap_level_mps": 0.5},
+        }.items()
+    },
     # A crowd only of the threats an aircraft will conflict with (``crowd_by_miss``).
     "cm": {"crowd_by_miss": True},
     "gapcm": {"release_vertical_gap": True, "crowd_by_miss": True},

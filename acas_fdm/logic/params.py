@@ -206,6 +206,24 @@ class LogicParams:
     # pass 12 NM away among eight neighbours is no threat, a neighbour of a roundabout is.
     release_crowd_miss_low: float = 0.0
     release_crowd_miss_high: float = 0.0
+    # ... and in a crowd, the release of a pair that will miss both as it flies now and
+    # as both aircraft's plans ask (each cooperative aircraft broadcasts the velocity its
+    # plan asks for now: the course to its next waypoint at its planned speed, its present
+    # vertical speed; a passive one's plan is its present velocity). A convergence's
+    # aircraft all fly towards one point on their plans, so its pairs keep their forces
+    # until they have passed it; en-route neighbours that will pass clear on their routes
+    # are released. Symmetric in the pair bit for bit (both judge from the same two
+    # plans; the plans' prediction is on straight lines). False: off (the crowd keeps
+    # every force).
+    release_crowd_on_plan: bool = False
+    # ... with the plan's vertical speed the planned profile's (the planned rate towards
+    # the next waypoint's altitude, as the attraction asks it: an aircraft the split has
+    # moved off its profile is predicted back on it) instead of the present one.
+    release_plan_vertical: bool = False
+    # With ``crowd_by_miss``: a crowd also of the threats the aircraft will conflict with
+    # on the plans (``release_crowd_on_plan``'s prediction): a convergence's aircraft,
+    # pushed apart, still fly towards one point on their plans. False: as it flies now.
+    crowd_by_plan_miss: bool = False
     # Release of pairs kept apart vertically: a pair whose straight-line prediction keeps
     # it at least v0 apart vertically (to ``SEPARATION_TOLERANCE_M``) all the time it is
     # within ``max(release_miss_high, 1) * h0`` horizontally cannot lose separation on
@@ -442,3 +460,8 @@ class LogicParams:
     def rho(self) -> float:
         """Scale of the vertical axis in the scaled distance: rho = h0 / v0."""
         return self.h0_m / self.v0_m
+
+    @property
+    def uses_plan_intent(self) -> bool:
+        """Whether the release reads the broadcast plans (``Traffic.intent_vel_mps``)."""
+        return self.release_crowd_on_plan or (self.crowd_by_miss and self.crowd_by_plan_miss)

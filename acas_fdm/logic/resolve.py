@@ -24,11 +24,13 @@ from acas_fdm.logic.field import (
     Potential,
     PotentialValues,
     S,
+    dot3,
     pair_parameters,
     potential,
     potential_gradients,
     potential_term_planes,
     potential_values,
+    scale_vector,
     w_dw,
 )
 from acas_fdm.logic.pairs import G, Layout, dense
@@ -75,9 +77,15 @@ class Traffic:
     # descent ends), NaN where none is broadcast; None: no intent at all. Used with
     # ``LogicParams.use_intent``.
     intent_alt_m: F64 | None = None
-    # (N, 3) the velocity each aircraft's plan asks for now (own information, not
-    # broadcast), for ``LogicParams.passive_miss_by_plan``; None: not used.
+    # (N, 3) the velocity each aircraft's plan asks for now, for
+    # ``LogicParams.passive_miss_by_plan`` (own information) and
+    # None: not used.
     plan_vel_mps: F64 | None = None
+    # (N, 3) the velocity each cooperative aircraft's plan asks for now, as it broadcasts
+    # it (its course to the next waypoint at the planned speed; the planned or present
+    # vertical speed: ``LogicParams.release_plan_vertical``), for
+    # ``LogicParams.release_crowd_on_plan``; None: not used.
+    intent_vel_mps: F64 | None = None
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -180,7 +188,8 @@ def avoidance(
     separated, gap_held = (
         vertical_gap_kept(pp, params, vel) if params.release_vertical_gap else (None, None)
     )
-    fade = release(pp, pp, pot.u_raw, visible, params, levels, separated)
+    plan_pp = _plan_pairs(traffic, pp, params) if params.uses_plan_intent else None
+    fade = release(pp, pp, pot.u_raw, visible, params, levels, separated, plan_pp)
     extra_blend = None
     if params.crowd_blend_rad != 0.0 and params.resolver is Resolver.SFF:
         seen = visible.sum(axis=-1) > params.crowd_blend_visible
@@ -651,6 +660,31 @@ def predicted_miss2(pp: PairParameters, params: LogicParams, levels: Levels | No
     return best
 
 
+def _plan_pairs(traffic: Traffic, pp: PairParameters, params: LogicParams) -> PairParameters:
+    """The pairs at their present positions (``pp.r``: the truth or each receiver's
+    tracks) flying as their plans ask (``traffic.intent_vel_mps``, broadcast by the
+    cooperative aircraft; a passive aircraft's plan is its present velocity), with what
+    :func:`predicted_miss2` reads (d^2, q, w^T D w). (j, i) has ``-r`` and ``-w``: the
+    same d^2, q and w^T D w bit for bit. Without any broadcast plan (``intent_vel_mps``
+    None), every plan is the present velocity: ``pp`` itself."""
+    if traffic.intent_vel_mps is None:
+        return pp
+    lay = pp.layout
+    coop = traffic.cooperative[..., None]
+    own = np.where(coop, traffic.intent_vel_mps, traffic.vel_mps)
+    if traffic.perceived is None:
+        oth = lay.oth3(own)
+    else:
+        # A broadcast plan where one is (the cooperative intruder's), else its track.
+        oth = np.where(lay.oth(traffic.cooperative)[..., None], lay.oth3(own), pp.vel_oth)
+    w = oth - own[..., :, None, :]
+    rx, ry, drz = pp.r[..., 0], pp.r[..., 1], pp.dr[..., 2]
+    wx, wy, wz = w[..., 0], w[..., 1], w[..., 2]
+    q = dot3(rx, ry, drz, wx, wy, wz)
+    wdw = dot3(wx, wy, wz * scale_vector(params)[2], wx, wy, wz)
+    return replace(pp, w=w, q=q, vel_oth=oth, wdw=wdw)
+
+
 def vertical_gap_kept(pp: PairParameters, params: LogicParams, vel_mps: F64) -> tuple[B, B]:
     """(N, K) pairs whose straight-line prediction keeps them at least v0 apart
     vertically (to ``SEPARATION_TOLERANCE_M``) over the whole time they are within
@@ -699,14 +733,16 @@ def release(
     params: LogicParams,
     levels: Levels | None = None,
     separated: B | None = None,
+    plan: PairParameters | None = None,
 ) -> F64 | None:
     """(N, N) factor on each pair's force (:func:`release_fade` of the pairs ``judged``,
     the actual ones or as if flying level; ``levels``: with the intent), 1 for pairs in a
-    crowd when ``release_isolated_only``, 0 for the pairs ``separated`` (kept apart
-    vertically: :func:`vertical_gap_kept`, crowd or not; they are nobody's threat);
-    None when the release is off. Symmetric in (i, j)."""
+    crowd when ``release_isolated_only`` (with ``plan``, the pairs as their plans fly
+    them: :func:`_plan_pairs`, the larger of the two fades there), 0 for the pairs
+    ``separated`` (kept apart vertically: :func:`vertical_gap_kept`, crowd or not; they
+    are nobody's threat); None when the release is off. Symmetric in (i, j)."""
     if separated is not None:
-        rest = release(pp, judged, u_raw, visible & ~separated, params, levels)
+        rest = release(pp, judged, u_raw, visible & ~separated, params, levels, None, plan)
         return np.where(separated, 0.0, 1.0 if rest is None else rest)
     fade = release_fade(judged, params, levels)
     if fade is None or not params.release_isolated_only:
@@ -720,8 +756,12 @@ def release(
         # alike (w ~ 0, q the rounding of the positions) is not in or out of the crowd by
         # the sign of that rounding (a translation of 3 m flipped it: the property test).
         threat &= pp.q <= params.grad_guard * pp.d * np.sqrt(w_dw(pp, params))
+    plan_fade = None if plan is None else release_fade(plan, params)
     if params.crowd_by_miss:
-        threat &= fade > 0.0  # only traffic it will conflict with
+        conflict = fade > 0.0  # only traffic it will conflict with
+        if plan_fade is not None and params.crowd_by_plan_miss:
+            conflict |= plan_fade > 0.0  # ... as it flies now or on the plans
+        threat &= conflict
     count = threat.sum(axis=-1)
     others_own = count[..., :, None] - threat
     others_oth = pp.layout.oth(count) - pp.layout.transpose(threat)
@@ -734,6 +774,9 @@ def release(
         )
         assert crowd_fade is not None
         return np.where(crowd, crowd_fade, fade)
+    if plan_fade is not None and params.release_crowd_on_plan:
+        # Released in a crowd only if it misses on the plans too.
+        return np.where(crowd, np.maximum(fade, plan_fade), fade)
     return np.where(crowd, 1.0, fade)
 
 
@@ -836,7 +879,8 @@ def commands(
     of runs and the pair ``layout`` as in :func:`avoidance`; the baselines are dense
     only)."""
     course = None
-    if params.passive_miss_by_plan and params.resolver is Resolver.SFF:
+    by_plan = params.passive_miss_by_plan or params.uses_plan_intent
+    if by_plan and params.resolver is Resolver.SFF:
         # The attraction's course, once: for the attraction and for the plan's velocity.
         course = attraction_direction(
             traffic.pos_m,
@@ -849,7 +893,15 @@ def commands(
         planned = np.concatenate(
             [course * plan.speed_mps[..., None], traffic.vel_mps[..., 2:3]], axis=-1
         )
-        traffic = replace(traffic, plan_vel_mps=planned)
+        if params.passive_miss_by_plan:
+            traffic = replace(traffic, plan_vel_mps=planned)
+        if params.uses_plan_intent:
+            if params.release_plan_vertical:
+                vz_plan = desired_vertical_speed(
+                    plan.target_m[..., 2] - traffic.pos_m[..., 2], plan.planned_vs_mps, params
+                )
+                planned = np.concatenate([planned[..., :2], vz_plan[..., None]], axis=-1)
+            traffic = replace(traffic, intent_vel_mps=planned)
 
     def attraction(p: LogicParams) -> F64:
         return attractive_force(
