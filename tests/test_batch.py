@@ -253,13 +253,7 @@ LOGIC_OPTIONS = [
         release_miss_low=2.5,
         release_miss_high=3.0,
     ),
-    LogicParams(
-        crowd_by_miss=True,
-        crowd_by_plan_miss=True,
-        release_crowd_on_plan=True,
-        release_miss_low=2.5,
-        release_miss_high=3.0,
-    ),
+    LogicParams(crowd_by_plan_miss=True, release_plan_vertical=True),
 ]
 
 

@@ -1,8 +1,8 @@
 """The crowd judged on the broadcast plans (issue 9, round 44): ``release_crowd_on_plan``
 (a crowd's pair released only if it misses both as it flies and on the two plans),
 ``release_plan_vertical`` (the plans' vertical speed the planned profile's) and
-``crowd_by_plan_miss`` (with ``crowd_by_miss``, a crowd also of the threats that conflict
-on the plans)."""
+``crowd_by_plan_miss`` (the forces' crowd only of the threats in conflict now or on the
+plans)."""
 
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ from acas_fdm.units import FT, KT, NM
 V = 450.0 * KT
 Z0 = 33000.0 * FT
 ON_PLAN = LogicParams(release_crowd_on_plan=True)
-BY_PLAN_MISS = LogicParams(crowd_by_miss=True, crowd_by_plan_miss=True)
+BY_PLAN_MISS = LogicParams(crowd_by_plan_miss=True)
 
 
 def _scene(
@@ -100,16 +100,16 @@ def test_without_broadcast_plans_the_plans_are_the_present_velocities() -> None:
 
 
 def test_a_threat_conflicting_on_plan_only_makes_a_crowd() -> None:
-    """``crowd_by_plan_miss``: aircraft 3 flies parallel to aircraft 1, 12 NM abeam (no conflict:
-    ``crowd_by_miss`` alone sees no crowd and releases the 1-2 pair), but its plan turns
-    it into aircraft 1: a crowd, and the pair keeps its force."""
+    """``crowd_by_plan_miss``: aircraft 3 flies parallel to aircraft 1, 12 NM abeam (no
+    conflict: ``crowd_by_miss`` sees no crowd and releases the 1-2 pair), but its plan
+    turns it into aircraft 1: a crowd, and the pair keeps its force."""
     u = np.full(3, 3.0)
     pos = [ABEAM[0], ABEAM[1], [-12.0, 12.0, 33000.0]]
     vel = [VEL[0], VEL[1], [0.0, V, 0.0]]
     east = [V, 0.0, 0.0]
     traffic, plan = _scene(pos, vel, [VEL[0], VEL[1], east])
     t = _with_intent(traffic, plan, BY_PLAN_MISS)
-    by_miss = replace(BY_PLAN_MISS, crowd_by_plan_miss=False)
+    by_miss = replace(BY_PLAN_MISS, crowd_by_plan_miss=False, crowd_by_miss=True)
     released = avoidance(t, by_miss, u).pair_force
     assert not released[0, 1].any()
     kept = avoidance(t, BY_PLAN_MISS, u).pair_force

@@ -367,7 +367,6 @@ VARIANTS: dict[str, dict[str, Any]] = {
     },
     **{
         f"cmp{suffix}": {
-            "crowd_by_miss": True,
             "crowd_by_plan_miss": True,
             "release_plan_vertical": True,
             **extra,
@@ -376,6 +375,8 @@ VARIANTS: dict[str, dict[str, Any]] = {
             "": {},
             "pl": {"release_crowd_on_plan": True},
             "gapl": {"release_vertical_gap": True, "release_gap_level_mps": 0.5},
+            # (the first form: the split's crowd by the miss too, as ``cm``)
+            "_cm": {"crowd_by_miss": True},
         }.items()
     },
     # A crowd only of the threats an aircraft will conflict with (``crowd_by_miss``).

@@ -220,9 +220,12 @@ class LogicParams:
     # the next waypoint's altitude, as the attraction asks it: an aircraft the split has
     # moved off its profile is predicted back on it) instead of the present one.
     release_plan_vertical: bool = False
-    # With ``crowd_by_miss``: a crowd also of the threats the aircraft will conflict with
-    # on the plans (``release_crowd_on_plan``'s prediction): a convergence's aircraft,
-    # pushed apart, still fly towards one point on their plans. False: as it flies now.
+    # The forces' release (not the split's) counts as a crowd only the threats the
+    # aircraft will conflict with as it flies now or on the plans (``crowd_by_miss``'s
+    # test, and ``release_crowd_on_plan``'s prediction): a convergence's aircraft, pushed
+    # apart, still fly towards one point on their plans; en-route neighbours that pass
+    # clear on their routes make no crowd. The split's crowds stay every threat (or
+    # ``crowd_by_miss``'s, on the present velocities). False: off.
     crowd_by_plan_miss: bool = False
     # Release of pairs kept apart vertically: a pair whose straight-line prediction keeps
     # it at least v0 apart vertically (to ``SEPARATION_TOLERANCE_M``) all the time it is
@@ -464,4 +467,4 @@ class LogicParams:
     @property
     def uses_plan_intent(self) -> bool:
         """Whether the release reads the broadcast plans (``Traffic.intent_vel_mps``)."""
-        return self.release_crowd_on_plan or (self.crowd_by_miss and self.crowd_by_plan_miss)
+        return self.release_crowd_on_plan or self.crowd_by_plan_miss

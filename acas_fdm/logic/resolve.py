@@ -757,7 +757,7 @@ def release(
         # the sign of that rounding (a translation of 3 m flipped it: the property test).
         threat &= pp.q <= params.grad_guard * pp.d * np.sqrt(w_dw(pp, params))
     plan_fade = None if plan is None else release_fade(plan, params)
-    if params.crowd_by_miss:
+    if params.crowd_by_miss or (params.crowd_by_plan_miss and plan is not None):
         conflict = fade > 0.0  # only traffic it will conflict with
         if plan_fade is not None and params.crowd_by_plan_miss:
             conflict |= plan_fade > 0.0  # ... as it flies now or on the plans
