@@ -446,7 +446,7 @@ def run_batch(
                     perceived=perceived,
                     intent_alt_m=(
                         routes.intent_altitude(state.pos_m).reshape(shape)
-                        if params.use_intent
+                        if params.use_intent or params.release_gap_on_plan
                         else None
                     ),
                 )

@@ -254,7 +254,14 @@ LOGIC_OPTIONS = [
         release_miss_high=3.0,
     ),
     LogicParams(crowd_by_plan_miss=True, release_plan_vertical=True),
+    LogicParams(release_vertical_gap=True, release_gap_on_plan=True),
 ]
+
+
+def _intents(runs: int, n: int, alt_m: np.ndarray) -> np.ndarray:
+    rng = np.random.default_rng(11)
+    target = alt_m + rng.choice([0.0, 0.0, -2000.0 * FT, 1500.0 * FT], (runs, n))
+    return np.where(rng.uniform(size=(runs, n)) < 0.85, target, np.nan)
 
 
 def _random_runs(rng: np.random.Generator, runs: int, n: int) -> tuple[Traffic, Plan]:
@@ -279,6 +286,9 @@ def _random_runs(rng: np.random.Generator, runs: int, n: int) -> tuple[Traffic, 
         acc_mps2=rng.uniform(-1.0, 1.0, (runs, n, 3)),
         cooperative=rng.uniform(size=(runs, n)) < 0.7,
         address=rng.permutation(runs * n).reshape(runs, n).astype(np.int64) + 0xA00000,
+        # Broadcast target altitudes (``release_gap_on_plan``), some none (NaN), from a
+        # generator of their own (the other draws stay as they were).
+        intent_alt_m=_intents(runs, n, pos[..., 2]),
     )
     plan = Plan(
         target_m=np.concatenate([-pos[..., :2], np.full((runs, n, 1), 30000 * FT)], axis=-1),

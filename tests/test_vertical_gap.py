@@ -172,7 +172,7 @@ def test_no_vertical_speed_towards_held_traffic_beyond_its_room(
             assert np.sign(rz) * vz_next <= room + 1e-9 or np.sign(rz) * accel[i, 2] <= 1e-12
 
 
-def _flown(gap: bool, dz_ft: float, tmp_path: Path) -> pd.DataFrame:
+def _flown(gap: bool, dz_ft: float, tmp_path: Path, on_plan: bool = False) -> pd.DataFrame:
     def ac(name: str, y_nm: float, alt_ft: float, to_nm: float) -> dict[str, Any]:
         return {
             "id": name,
@@ -189,10 +189,10 @@ def _flown(gap: bool, dz_ft: float, tmp_path: Path) -> pd.DataFrame:
         "duration_s": 500.0,
         "cycle_s": 1.0,
         "model": "pointmass",
-        "logic": {"release_vertical_gap": gap},
+        "logic": {"release_vertical_gap": gap, "release_gap_on_plan": on_plan},
         "aircraft": [ac("AC1", -25.0, 35000.0, 50.0), ac("AC2", 25.0, 35000.0 + dz_ft, -50.0)],
     }
-    out = tmp_path / f"{gap}-{dz_ft}"
+    out = tmp_path / f"{gap}-{dz_ft}-{on_plan}"
     r = run(parse_scenario(doc, Path("levels.toml"), "levels"), out_dir=out)
     assert r.los == 0
     return pd.read_csv(out / "summary.csv")
@@ -207,6 +207,11 @@ def test_an_adjacent_level_crossing_flown(tmp_path: Path) -> None:
     assert off["max_xtrack_nm"].max() > 0.5 or off["max_alt_dev_ft"].max() > 100.0
     conflict = _flown(True, 600.0, tmp_path)
     assert conflict["max_xtrack_nm"].max() > 0.5 or conflict["max_alt_dev_ft"].max() > 100.0
+    # The same on the plans' altitude bands (each level at its planned level).
+    on = _flown(True, 1000.0, tmp_path, on_plan=True)
+    assert on["max_xtrack_nm"].max() < 0.01 and on["max_alt_dev_ft"].max() < 1.0
+    conflict = _flown(True, 600.0, tmp_path, on_plan=True)
+    assert conflict["max_xtrack_nm"].max() > 0.5 or conflict["max_alt_dev_ft"].max() > 100.0
 
 
 def test_unequipped_flights_are_untouched() -> None:
@@ -219,3 +224,76 @@ def test_unequipped_flights_are_untouched() -> None:
     accel_on, _ = commands(traffic, plan, replace(none, release_vertical_gap=True), np.full(2, 2.5))
     assert accel_off[0, 2] > 0.1  # it does climb
     np.testing.assert_array_equal(accel_on, accel_off)
+
+
+# ``release_gap_on_plan``: the plans' altitude bands instead of the straight lines.
+GAP_PLAN = LogicParams(release_vertical_gap=True, release_gap_on_plan=True)
+
+
+def _with_targets(traffic: Traffic, targets_ft: list[float]) -> Traffic:
+    return replace(traffic, intent_alt_m=Z0 + np.array(targets_ft) * FT)
+
+
+def test_plan_bands_release_level_traffic_and_keep_a_convergence() -> None:
+    u_max = np.full(2, 2.5)
+    traffic, plan = _crossing(1000.0)
+    # Both level at their planned levels: released, no force, nobody leaves its level.
+    accel, avo = commands(_with_targets(traffic, [0.0, 1000.0]), plan, GAP_PLAN, u_max)
+    assert avo.separated is not None and avo.separated[0, 1] and avo.separated[1, 0]
+    assert np.all(avo.pair_force == 0.0) and np.all(accel[:, 2] == 0.0)
+    # The intruder bound for the own level (a descent to come): not released.
+    _, avo = commands(_with_targets(traffic, [0.0, 0.0]), plan, GAP_PLAN, u_max)
+    assert avo.separated is not None and not avo.separated.any()
+    assert np.abs(avo.pair_force).max() > 0.1
+    # No target broadcast at all (no intent): not released.
+    _, avo = commands(traffic, plan, GAP_PLAN, u_max)
+    assert avo.separated is not None and not avo.separated.any()
+    # 1500 ft above and climbing away, its target 3000 ft above: released; climbing
+    # away from its target (out of its band): not.
+    traffic, plan = _crossing(1500.0, vz_mps=1000.0 * FT / 60.0)
+    _, avo = commands(_with_targets(traffic, [0.0, 3000.0]), plan, GAP_PLAN, u_max)
+    assert avo.separated is not None and avo.separated[0, 1]
+    _, avo = commands(_with_targets(traffic, [0.0, 1500.0]), plan, GAP_PLAN, u_max)
+    assert avo.separated is not None and not avo.separated.any()
+    # Two aircraft 2000 ft apart bound for one altitude (a convergence): not released,
+    # although the straight-line form (level now) releases them.
+    traffic, plan = _crossing(2000.0)
+    _, avo = commands(_with_targets(traffic, [1000.0, 1000.0]), plan, GAP_PLAN, u_max)
+    assert avo.separated is not None and not avo.separated.any()
+    _, avo = commands(_with_targets(traffic, [1000.0, 1000.0]), plan, GAP, u_max)
+    assert avo.separated is not None and avo.separated[0, 1]
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    st.lists(
+        st.tuples(coord, coord, levels, st.floats(0.0, 2 * np.pi), speeds, vzs, levels),
+        min_size=2,
+        max_size=6,
+    )
+)
+def test_plan_band_masks_are_symmetric_and_bands_apart(aircraft: list[Any]) -> None:
+    """Bit for bit symmetric; every released pair's bands (present altitude to target)
+    are at least v0 apart, and each of the two is level or moving towards its target."""
+    pos = np.array([[x * NM, y * NM, Z0 + z * FT] for x, y, z, *_ in aircraft])
+    vel = np.array(
+        [[s * KT * np.sin(h), s * KT * np.cos(h), vz] for _, _, _, h, s, vz, _ in aircraft]
+    )
+    target = Z0 + np.array([t for *_, t in aircraft]) * FT
+    traffic = Traffic(
+        pos_m=pos,
+        vel_mps=vel,
+        acc_mps2=np.zeros_like(pos),
+        cooperative=np.ones(len(pos), dtype=bool),
+        address=np.arange(1, len(pos) + 1),
+        intent_alt_m=target,
+    )
+    pp = pair_parameters(pos, vel, GAP_PLAN, dense(len(pos)))
+    separated, held = vertical_gap_kept(pp, GAP_PLAN, vel, traffic)
+    assert np.array_equal(separated, separated.T) and np.array_equal(held, separated)
+    assert not separated.diagonal().any()
+    lo, hi = np.minimum(pos[:, 2], target), np.maximum(pos[:, 2], target)
+    for i, j in zip(*np.nonzero(separated), strict=True):
+        assert max(lo[j] - hi[i], lo[i] - hi[j]) >= GAP_PLAN.v0_m - 2e-6
+        for k in (i, j):
+            assert vel[k, 2] == 0.0 or vel[k, 2] * (target[k] - pos[k, 2]) > 0.0

@@ -377,6 +377,17 @@ VARIANTS: dict[str, dict[str, Any]] = {
             "gapl": {"release_vertical_gap": True, "release_gap_level_mps": 0.5},
             # (the first form: the split's crowd by the miss too, as ``cm``)
             "_cm": {"crowd_by_miss": True},
+            # the plans' vertical speed the present one
+            "nv": {"release_plan_vertical": False},
+        }.items()
+    },
+    # Pairs whose plans' altitude bands are v0 apart released (``release_gap_on_plan``).
+    **{
+        f"gpp{suffix}": {"release_vertical_gap": True, "release_gap_on_plan": True, **extra}
+        for suffix, extra in {
+            "": {},
+            "nh": {"release_gap_hold": False},
+            "cmp": {"crowd_by_plan_miss": True, "release_plan_vertical": True},
         }.items()
     },
     # A crowd only of the threats an aircraft will conflict with (``crowd_by_miss``).

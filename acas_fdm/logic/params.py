@@ -244,6 +244,14 @@ class LogicParams:
     # ... and nobody closes the gap to traffic at least v0 away that will come within
     # the window (``vertical_gap_hold``). False: the release alone.
     release_gap_hold: bool = True
+    # ... judged on the plans instead of the straight lines: a pair whose altitude bands
+    # are at least v0 apart, each aircraft's spanning its present altitude and its
+    # broadcast target altitude (where its present climb or descent ends: ADS-B's
+    # selected altitude, ``Traffic.intent_alt_m``), each level or moving towards its
+    # target. A convergence's aircraft, bound for one altitude, are never such a pair;
+    # cruising traffic at different flight levels always is. Held (``release_gap_hold``)
+    # against those pairs only. False: the straight-line prediction.
+    release_gap_on_plan: bool = False
     # What makes a crowd (for ``release_isolated_only`` and ``vertical_band_max_threats``):
     # False, any other threat (a potential > 0, closing); True, only another threat the
     # aircraft will conflict with, its predicted miss under ``release_miss_high`` h0 (the

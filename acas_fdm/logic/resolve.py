@@ -186,7 +186,7 @@ def avoidance(
         avoiding &= pp.q <= params.grad_guard * pp.d * dw
     levels = release_levels(traffic, pp, params)
     separated, gap_held = (
-        vertical_gap_kept(pp, params, vel) if params.release_vertical_gap else (None, None)
+        vertical_gap_kept(pp, params, vel, traffic) if params.release_vertical_gap else (None, None)
     )
     plan_pp = _plan_pairs(traffic, pp, params) if params.uses_plan_intent else None
     fade = release(pp, pp, pot.u_raw, visible, params, levels, separated, plan_pp)
@@ -685,7 +685,9 @@ def _plan_pairs(traffic: Traffic, pp: PairParameters, params: LogicParams) -> Pa
     return replace(pp, w=w, q=q, vel_oth=oth, wdw=wdw)
 
 
-def vertical_gap_kept(pp: PairParameters, params: LogicParams, vel_mps: F64) -> tuple[B, B]:
+def vertical_gap_kept(
+    pp: PairParameters, params: LogicParams, vel_mps: F64, traffic: Traffic | None = None
+) -> tuple[B, B]:
     """(N, K) pairs whose straight-line prediction keeps them at least v0 apart
     vertically (to ``SEPARATION_TOLERANCE_M``) over the whole time they are within
     ``max(release_miss_high, 1) * h0`` horizontally (from now on; a pair never that near
@@ -714,8 +716,13 @@ def vertical_gap_kept(pp: PairParameters, params: LogicParams, vel_mps: F64) -> 
     z_out = np.where(np.isfinite(t_out), rz + wz * np.where(np.isfinite(t_out), t_out, 0.0), rz)
     stays = np.isfinite(t_out) | (rz * wz >= 0.0)
     gap = params.v0_m - SEPARATION_TOLERANCE_M
-    same_side = ((z_in >= gap) & (z_out >= gap)) | ((z_in <= -gap) & (z_out <= -gap))
     near &= pp.offdiag
+    if params.release_gap_on_plan:
+        # The altitude bands of the two plans at least v0 apart: held only with them.
+        assert traffic is not None
+        separated = near & _plan_bands_apart(traffic, pp, params, gap)
+        return separated, separated
+    same_side = ((z_in >= gap) & (z_out >= gap)) | ((z_in <= -gap) & (z_out <= -gap))
     separated = near & stays & same_side
     if params.release_gap_level_mps > 0.0:
         # Both level (the own vertical speed, and the intruder's as the own sees it).
@@ -723,6 +730,35 @@ def vertical_gap_kept(pp: PairParameters, params: LogicParams, vel_mps: F64) -> 
         own_level = np.abs(vel_mps[..., :, None, 2]) <= level
         separated &= own_level & (np.abs(pp.vel_oth[..., 2]) <= level)
     return separated, separated | (near & (np.abs(rz) >= gap))
+
+
+def _plan_bands_apart(traffic: Traffic, pp: PairParameters, params: LogicParams, gap: float) -> B:
+    """(N, K) pairs whose plans' altitude bands are at least ``gap`` apart: each
+    aircraft's band spans its present altitude and its broadcast target altitude
+    (``Traffic.intent_alt_m``: where its present climb or descent ends), and it must be
+    level (``release_gap_level_mps``, at least ``LEVEL_VS_MPS``) or moving towards its
+    target; an aircraft broadcasting no target (NaN, or no intent at all) or moving out
+    of its band is nobody's pair here. Symmetric in (i, j) bit for bit: (j, i) compares
+    the same two differences."""
+    lay = pp.layout
+    z, vz = traffic.pos_m[..., 2], traffic.vel_mps[..., 2]
+    target = traffic.intent_alt_m if traffic.intent_alt_m is not None else np.full_like(z, np.nan)
+    level = max(params.release_gap_level_mps, LEVEL_VS_MPS)
+
+    def band(z_m: F64, vz_mps: F64, target_m: F64) -> tuple[F64, F64, B]:
+        ok = np.isfinite(target_m) & ((np.abs(vz_mps) <= level) | ((target_m - z_m) * vz_mps > 0.0))
+        t = np.where(ok, target_m, z_m)
+        return np.minimum(z_m, t), np.maximum(z_m, t), ok
+
+    lo, hi, ok = band(z, vz, target)
+    if traffic.perceived is None:
+        lo_oth, hi_oth, ok_oth = lay.oth(lo), lay.oth(hi), lay.oth(ok)
+    else:
+        z_oth = z[..., :, None] + pp.r[..., 2]
+        lo_oth, hi_oth, ok_oth = band(z_oth, pp.vel_oth[..., 2], lay.oth(target))
+    lo_own, hi_own = lo[..., :, None], hi[..., :, None]
+    apart = (lo_oth - hi_own >= gap) | (lo_own - hi_oth >= gap)
+    return apart & ok[..., :, None] & ok_oth
 
 
 def release(
