@@ -133,6 +133,7 @@ LOGIC_NUMBERS: dict[str, tuple[str, float, _Range, str]] = {
     "vertical_band_seen_ft": ("vertical_band_seen_m", FT, NON_NEGATIVE, "ft"),
     "vertical_band_crowd_ft": ("vertical_band_crowd_m", FT, NON_NEGATIVE, "ft"),
     "split_room_ft": ("split_room_m", FT, NON_NEGATIVE, "ft"),
+    "release_gap_capture_ft": ("release_gap_capture_m", FT, NON_NEGATIVE, "ft"),
     "hold_level_closure_fpm": ("hold_level_closure_mps", FPM, NON_NEGATIVE, "ft/min"),
     "att_course_error_max_deg": ("att_course_error_max_rad", DEG, COURSE_DEG, "deg"),
 }

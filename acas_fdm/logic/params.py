@@ -252,6 +252,10 @@ class LogicParams:
     # cruising traffic at different flight levels always is. Held (``release_gap_hold``)
     # against those pairs only. False: the straight-line prediction.
     release_gap_on_plan: bool = False
+    # ... where the band of an aircraft climbing or descending goes on this far beyond its
+    # target (the capture's overshoot: the point mass's first-order tracker overshoots
+    # a level by some 4 % of its last 160 m, a 6-DOF aircraft by more).
+    release_gap_capture_m: float = 100.0 * 0.3048
     # What makes a crowd (for ``release_isolated_only`` and ``vertical_band_max_threats``):
     # False, any other threat (a potential > 0, closing); True, only another threat the
     # aircraft will conflict with, its predicted miss under ``release_miss_high`` h0 (the

@@ -737,17 +737,23 @@ def _plan_bands_apart(traffic: Traffic, pp: PairParameters, params: LogicParams,
     aircraft's band spans its present altitude and its broadcast target altitude
     (``Traffic.intent_alt_m``: where its present climb or descent ends), and it must be
     level (``release_gap_level_mps``, at least ``LEVEL_VS_MPS``) or moving towards its
-    target; an aircraft broadcasting no target (NaN, or no intent at all) or moving out
-    of its band is nobody's pair here. Symmetric in (i, j) bit for bit: (j, i) compares
-    the same two differences."""
+    target (then its band goes on ``release_gap_capture_m`` beyond the target: the
+    capture's overshoot); an aircraft broadcasting no target (NaN, or no intent at all)
+    or moving out of its band is nobody's pair here. Symmetric in (i, j) bit for bit:
+    (j, i) compares the same two differences."""
     lay = pp.layout
     z, vz = traffic.pos_m[..., 2], traffic.vel_mps[..., 2]
     target = traffic.intent_alt_m if traffic.intent_alt_m is not None else np.full_like(z, np.nan)
     level = max(params.release_gap_level_mps, LEVEL_VS_MPS)
 
+    capture = params.release_gap_capture_m
+
     def band(z_m: F64, vz_mps: F64, target_m: F64) -> tuple[F64, F64, B]:
-        ok = np.isfinite(target_m) & ((np.abs(vz_mps) <= level) | ((target_m - z_m) * vz_mps > 0.0))
+        still = np.abs(vz_mps) <= level
+        ok = np.isfinite(target_m) & (still | ((target_m - z_m) * vz_mps > 0.0))
         t = np.where(ok, target_m, z_m)
+        # A climb or descent may overshoot its capture: the band goes on beyond it.
+        t = t + np.where(still, 0.0, np.sign(vz_mps) * capture)
         return np.minimum(z_m, t), np.maximum(z_m, t), ok
 
     lo, hi, ok = band(z, vz, target)
