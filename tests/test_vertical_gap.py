@@ -290,7 +290,8 @@ def test_plan_band_masks_are_symmetric_and_bands_apart(aircraft: list[Any]) -> N
     )
     pp = pair_parameters(pos, vel, GAP_PLAN, dense(len(pos)))
     separated, held = vertical_gap_kept(pp, GAP_PLAN, vel, traffic)
-    assert np.array_equal(separated, separated.T) and np.array_equal(held, separated)
+    assert np.array_equal(separated, separated.T) and np.array_equal(held, held.T)
+    assert not (held & ~separated).any()
     assert not separated.diagonal().any()
     lo, hi = np.minimum(pos[:, 2], target), np.maximum(pos[:, 2], target)
     for i, j in zip(*np.nonzero(separated), strict=True):

@@ -248,9 +248,11 @@ class LogicParams:
     # are at least v0 apart, each aircraft's spanning its present altitude and its
     # broadcast target altitude (where its present climb or descent ends: ADS-B's
     # selected altitude, ``Traffic.intent_alt_m``), each level or moving towards its
-    # target. A convergence's aircraft, bound for one altitude, are never such a pair;
-    # cruising traffic at different flight levels always is. Held (``release_gap_hold``)
-    # against those pairs only. False: the straight-line prediction.
+    # target, however near they come horizontally (the straight-line form: only those
+    # that come within the window). A convergence's aircraft, bound for one altitude, are
+    # never such a pair; cruising traffic at different flight levels always is. Held
+    # (``release_gap_hold``) against those of them that come within the window only.
+    # False: the straight-line prediction.
     release_gap_on_plan: bool = False
     # ... where the band of an aircraft climbing or descending goes on this far beyond its
     # target (the capture's overshoot: the point mass's first-order tracker overshoots

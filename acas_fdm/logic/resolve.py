@@ -718,10 +718,12 @@ def vertical_gap_kept(
     gap = params.v0_m - SEPARATION_TOLERANCE_M
     near &= pp.offdiag
     if params.release_gap_on_plan:
-        # The altitude bands of the two plans at least v0 apart: held only with them.
+        # The altitude bands of the two plans at least v0 apart, however near they come
+        # horizontally (far traffic at other levels is no crowd either); held only with
+        # those that will come within the window.
         assert traffic is not None
-        separated = near & _plan_bands_apart(traffic, pp, params, gap)
-        return separated, separated
+        separated = pp.offdiag & _plan_bands_apart(traffic, pp, params, gap)
+        return separated, separated & near
     same_side = ((z_in >= gap) & (z_out >= gap)) | ((z_in <= -gap) & (z_out <= -gap))
     separated = near & stays & same_side
     if params.release_gap_level_mps > 0.0:
