@@ -291,10 +291,43 @@ def test_plan_band_masks_are_symmetric_and_bands_apart(aircraft: list[Any]) -> N
     pp = pair_parameters(pos, vel, GAP_PLAN, dense(len(pos)))
     separated, held = vertical_gap_kept(pp, GAP_PLAN, vel, traffic)
     assert np.array_equal(separated, separated.T) and np.array_equal(held, held.T)
-    assert not (held & ~separated).any()
+    assert not separated.diagonal().any() and not held.diagonal().any()
+    # Held: the released pairs within the window, and pairs v0 apart bound v0 apart.
+    rz = pos[None, :, 2] - pos[:, None, 2]
+    bound = (target[None, :] - target[:, None]) * np.sign(rz)
+    assert np.all(
+        held
+        <= (separated | ((np.abs(rz) >= GAP_PLAN.v0_m - 2e-6) & (bound >= GAP_PLAN.v0_m - 2e-6)))
+    )
     assert not separated.diagonal().any()
     lo, hi = np.minimum(pos[:, 2], target), np.maximum(pos[:, 2], target)
     for i, j in zip(*np.nonzero(separated), strict=True):
         assert max(lo[j] - hi[i], lo[i] - hi[j]) >= GAP_PLAN.v0_m - 2e-6
         for k in (i, j):
             assert vel[k, 2] == 0.0 or vel[k, 2] * (target[k] - pos[k, 2]) > 0.0
+
+
+def test_the_plan_hold_stops_a_climb_off_the_level_into_the_one_above() -> None:
+    """An aircraft 500 ft above its level, climbing at 5 m/s (out of its band: nobody's
+    released pair), towards traffic 1500 ft above bound for a level 2000 ft above its
+    own, 39 NM ahead and 6 NM abeam (it will come within the window): the climb is slowed
+    to the room the gap leaves; without the hold, or with no target broadcast, it is
+    not (that far out the avoidance does not turn it)."""
+    v = 450.0 * KT
+    traffic, plan = _traffic(
+        [[0.0, 0.0, Z0 + 500.0 * FT], [6.0 * NM, 39.0 * NM, Z0 + 2000.0 * FT]],
+        [[0.0, v, 5.0], [0.0, -v, 0.0]],
+    )
+    plan = replace(plan, target_m=plan.target_m + np.array([0.0, 0.0, 3000.0 * FT]))
+    u_max = np.full(2, 2.5)
+    bound = _with_targets(traffic, [0.0, 2000.0])
+    accel, avo = commands(bound, plan, GAP_PLAN, u_max)
+    assert avo.separated is not None and not avo.separated.any()
+    room = 0.5 * GAP_PLAN.att_alt_gain_per_s * (1500.0 - 1000.0) * FT
+    t = GAP_PLAN.att_vs_time_constant_s
+    np.testing.assert_allclose(5.0 + accel[0, 2] * t, room, rtol=1e-9)
+    for free in (
+        commands(bound, plan, replace(GAP_PLAN, release_gap_hold=False), u_max)[0],
+        commands(traffic, plan, GAP_PLAN, u_max)[0],
+    ):
+        assert 5.0 + free[0, 2] * t > room + 1.0

@@ -251,8 +251,10 @@ class LogicParams:
     # target, however near they come horizontally (the straight-line form: only those
     # that come within the window). A convergence's aircraft, bound for one altitude, are
     # never such a pair; cruising traffic at different flight levels always is. Held
-    # (``release_gap_hold``) against those of them that come within the window only.
-    # False: the straight-line prediction.
+    # (``release_gap_hold``), within the window, against those and against any traffic
+    # at least v0 away now whose target is at least v0 from the own target the same way
+    # round (an aircraft that leaves its level to avoid a third one must not climb into
+    # the level above). False: the straight-line prediction.
     release_gap_on_plan: bool = False
     # ... where the band of an aircraft climbing or descending goes on this far beyond its
     # target (the capture's overshoot: the point mass's first-order tracker overshoots

@@ -719,11 +719,12 @@ def vertical_gap_kept(
     near &= pp.offdiag
     if params.release_gap_on_plan:
         # The altitude bands of the two plans at least v0 apart, however near they come
-        # horizontally (far traffic at other levels is no crowd either); held only with
-        # those that will come within the window.
+        # horizontally (far traffic at other levels is no crowd either); held, within the
+        # window, against them and against traffic bound for a level v0 away.
         assert traffic is not None
-        separated = pp.offdiag & _plan_bands_apart(traffic, pp, params, gap)
-        return separated, separated & near
+        apart, bound_apart = _plan_bands_apart(traffic, pp, params, gap)
+        separated = pp.offdiag & apart
+        return separated, (separated | bound_apart) & near
     same_side = ((z_in >= gap) & (z_out >= gap)) | ((z_in <= -gap) & (z_out <= -gap))
     separated = near & stays & same_side
     if params.release_gap_level_mps > 0.0:
@@ -734,15 +735,20 @@ def vertical_gap_kept(
     return separated, separated | (near & (np.abs(rz) >= gap))
 
 
-def _plan_bands_apart(traffic: Traffic, pp: PairParameters, params: LogicParams, gap: float) -> B:
+def _plan_bands_apart(
+    traffic: Traffic, pp: PairParameters, params: LogicParams, gap: float
+) -> tuple[B, B]:
     """(N, K) pairs whose plans' altitude bands are at least ``gap`` apart: each
     aircraft's band spans its present altitude and its broadcast target altitude
     (``Traffic.intent_alt_m``: where its present climb or descent ends), and it must be
     level (``release_gap_level_mps``, at least ``LEVEL_VS_MPS``) or moving towards its
     target (then its band goes on ``release_gap_capture_m`` beyond the target: the
     capture's overshoot); an aircraft broadcasting no target (NaN, or no intent at all)
-    or moving out of its band is nobody's pair here. Symmetric in (i, j) bit for bit:
-    (j, i) compares the same two differences."""
+    or moving out of its band is nobody's pair here. And the pairs at least ``gap``
+    apart now whose targets are at least ``gap`` apart the same way round (where each
+    aircraft is bound for, whatever it does now: an aircraft that leaves its level to
+    avoid a third one is still bound back to it). Symmetric in (i, j) bit for bit: (j, i)
+    compares the same differences."""
     lay = pp.layout
     z, vz = traffic.pos_m[..., 2], traffic.vel_mps[..., 2]
     target = traffic.intent_alt_m if traffic.intent_alt_m is not None else np.full_like(z, np.nan)
@@ -759,14 +765,20 @@ def _plan_bands_apart(traffic: Traffic, pp: PairParameters, params: LogicParams,
         return np.minimum(z_m, t), np.maximum(z_m, t), ok
 
     lo, hi, ok = band(z, vz, target)
+    target_oth = lay.oth(target)
     if traffic.perceived is None:
         lo_oth, hi_oth, ok_oth = lay.oth(lo), lay.oth(hi), lay.oth(ok)
     else:
         z_oth = z[..., :, None] + pp.r[..., 2]
-        lo_oth, hi_oth, ok_oth = band(z_oth, pp.vel_oth[..., 2], lay.oth(target))
+        lo_oth, hi_oth, ok_oth = band(z_oth, pp.vel_oth[..., 2], target_oth)
     lo_own, hi_own = lo[..., :, None], hi[..., :, None]
     apart = (lo_oth - hi_own >= gap) | (lo_own - hi_oth >= gap)
-    return apart & ok[..., :, None] & ok_oth
+    rz = pp.r[..., 2]
+    with np.errstate(invalid="ignore"):
+        bound_apart = (np.abs(rz) >= gap) & (
+            (target_oth - target[..., :, None]) * np.sign(rz) >= gap
+        )
+    return apart & ok[..., :, None] & ok_oth, bound_apart
 
 
 def release(
