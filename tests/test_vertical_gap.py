@@ -326,8 +326,12 @@ def test_the_plan_hold_stops_a_climb_off_the_level_into_the_one_above() -> None:
     room = 0.5 * GAP_PLAN.att_alt_gain_per_s * (1500.0 - 1000.0) * FT
     t = GAP_PLAN.att_vs_time_constant_s
     np.testing.assert_allclose(5.0 + accel[0, 2] * t, room, rtol=1e-9)
+    # Held within 200 s (it comes within the window in about 140 s), and not within 60 s.
+    soon, _ = commands(bound, plan, replace(GAP_PLAN, release_gap_hold_s=200.0), u_max)
+    np.testing.assert_array_equal(soon, accel)
     for free in (
         commands(bound, plan, replace(GAP_PLAN, release_gap_hold=False), u_max)[0],
         commands(traffic, plan, GAP_PLAN, u_max)[0],
+        commands(bound, plan, replace(GAP_PLAN, release_gap_hold_s=60.0), u_max)[0],
     ):
         assert 5.0 + free[0, 2] * t > room + 1.0

@@ -387,6 +387,8 @@ VARIANTS: dict[str, dict[str, Any]] = {
         for suffix, extra in {
             "": {},
             "nh": {"release_gap_hold": False},
+            "h60": {"release_gap_hold_s": 60.0},
+            "h120": {"release_gap_hold_s": 120.0},
             "cmp": {"crowd_by_plan_miss": True, "release_plan_vertical": True},
         }.items()
     },

@@ -256,6 +256,10 @@ class LogicParams:
     # round (an aircraft that leaves its level to avoid a third one must not climb into
     # the level above). False: the straight-line prediction.
     release_gap_on_plan: bool = False
+    # ... held only against the traffic that comes within the window within this time
+    # (s; 0: whenever it does). A split away from a same-level threat may dip towards
+    # traffic at the next level that passes far ahead, and is back before it comes.
+    release_gap_hold_s: float = 0.0
     # ... where the band of an aircraft climbing or descending goes on this far beyond its
     # target (the capture's overshoot: the point mass's first-order tracker overshoots
     # a level by some 4 % of its last 160 m, a 6-DOF aircraft by more).

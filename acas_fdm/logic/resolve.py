@@ -724,7 +724,10 @@ def vertical_gap_kept(
         assert traffic is not None
         apart, bound_apart = _plan_bands_apart(traffic, pp, params, gap)
         separated = pp.offdiag & apart
-        return separated, (separated | bound_apart) & near
+        soon = near
+        if params.release_gap_hold_s > 0.0:
+            soon = near & (t_in <= params.release_gap_hold_s)
+        return separated, (separated | bound_apart) & soon
     same_side = ((z_in >= gap) & (z_out >= gap)) | ((z_in <= -gap) & (z_out <= -gap))
     separated = near & stays & same_side
     if params.release_gap_level_mps > 0.0:
