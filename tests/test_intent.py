@@ -32,7 +32,9 @@ from acas_fdm.units import FT, KT, NM
 from tests.test_batch import _run
 from tests.test_sparse import _traffic
 
-PARAMS = LogicParams()
+# The logic that reads no broadcast target at all (the defaults' vertical gap judged on
+# the plans reads them too: tests/test_vertical_gap.py), and the intent's release alone.
+PARAMS = LogicParams(release_vertical_gap=False)
 INTENT = replace(PARAMS, use_intent=True)
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -222,22 +224,25 @@ def test_lincoln_nuisance_gone_with_intent(tmp_path: Path) -> None:
     """Lincoln encounter 866 (a cooperative 737 descending to FL211 over a passive 787
     climbing to 16500 ft, 3700 ft apart at the closest point): never a conflict, yet on
     straight lines the 737 levels off for 85 s and ends 1500 ft off its profile; with the
-    intent it flies its plan. Both ways, no loss of separation."""
+    intent it flies its plan, and so it does with the defaults (the vertical gap judged on
+    the plans: the bands of the two plans 3700 ft apart). No loss of separation."""
     text = (ROOT / "scenarios" / "lincoln.toml").read_text().replace("seed = 3", "seed = 866")
     path = tmp_path / "l866.toml"
     path.write_text(text)
     sc = load_scenario(path)
-    plain = run(sc, out_dir=tmp_path / "plain")
-    intent = run(replace(sc, logic=replace(sc.logic, use_intent=True)), out_dir=tmp_path / "int")
-    assert plain.los == 0 and intent.los == 0
+    logic = replace(sc.logic, release_vertical_gap=False)
+    plain = run(replace(sc, logic=logic), out_dir=tmp_path / "plain")
+    intent = run(replace(sc, logic=replace(logic, use_intent=True)), out_dir=tmp_path / "int")
+    defaults = run(sc, out_dir=tmp_path / "defaults")
+    assert plain.los == 0 and intent.los == 0 and defaults.los == 0
     dev = {}
-    for name in ("plain", "int"):
+    for name in ("plain", "int", "defaults"):
         rows = (tmp_path / name / "summary.csv").read_text().splitlines()
         header = rows[0].split(",")
         ac1 = dict(zip(header, rows[1].split(","), strict=True))
         dev[name] = float(ac1["max_alt_dev_ft"])
     assert dev["plain"] > 1000.0
-    assert dev["int"] < 100.0
+    assert dev["int"] < 100.0 and dev["defaults"] < 100.0
 
 
 def test_intent_is_batch_and_layout_invariant() -> None:

@@ -29,7 +29,8 @@ from acas_fdm.logic.resolve import Plan, Traffic, commands, vertical_gap_kept
 from acas_fdm.simulation import run
 from acas_fdm.units import FT, KT, NM
 
-GAP = LogicParams(release_vertical_gap=True)
+# The straight-line form (round 43's; the defaults judge the gap on the plans since 44).
+GAP = LogicParams(release_vertical_gap=True, release_gap_on_plan=False)
 Z0 = 35000.0 * FT
 
 
@@ -68,7 +69,7 @@ def test_adjacent_levels_are_released_and_held() -> None:
     for dz_ft in (1000.0, -1000.0, 2000.0):
         traffic, plan = _crossing(dz_ft)
         u_max = np.full(2, 2.5)
-        _, avo_off = commands(traffic, plan, LogicParams(), u_max)
+        _, avo_off = commands(traffic, plan, LogicParams(release_vertical_gap=False), u_max)
         if abs(dz_ft) == 1000.0:
             # the defaults push them apart (2000 ft apart, the miss release frees them)
             assert np.abs(avo_off.pair_force).max() > 0.1
@@ -219,15 +220,26 @@ def test_unequipped_flights_are_untouched() -> None:
     changes nothing: no hold on the attraction's climb into the level above."""
     traffic, plan = _crossing(1000.0)
     plan = replace(plan, target_m=plan.target_m + np.array([0.0, 0.0, 3000.0 * FT]))
-    none = replace(LogicParams(), resolver=Resolver.NONE)
+    none = replace(LogicParams(), resolver=Resolver.NONE, release_vertical_gap=False)
     accel_off, _ = commands(traffic, plan, none, np.full(2, 2.5))
-    accel_on, _ = commands(traffic, plan, replace(none, release_vertical_gap=True), np.full(2, 2.5))
     assert accel_off[0, 2] > 0.1  # it does climb
-    np.testing.assert_array_equal(accel_on, accel_off)
+    # Both forms (the plan form with the targets broadcast: each at its level).
+    targets = replace(traffic, intent_alt_m=traffic.pos_m[:, 2].copy())
+    for form in (GAP, replace(LogicParams(), release_gap_hold_s=0.0)):
+        on = replace(form, resolver=Resolver.NONE)
+        for t in (traffic, targets):
+            accel_on, _ = commands(t, plan, on, np.full(2, 2.5))
+            np.testing.assert_array_equal(accel_on, accel_off)
+    # (with avoidance, the plan form holds that climb: the test is not empty)
+    held, _ = commands(
+        targets, plan, replace(LogicParams(), release_gap_hold_s=0.0), np.full(2, 2.5)
+    )
+    assert held[0, 2] <= 0.0
 
 
 # ``release_gap_on_plan``: the plans' altitude bands instead of the straight lines.
-GAP_PLAN = LogicParams(release_vertical_gap=True, release_gap_on_plan=True)
+# The plan form, held whenever (the defaults: within 60 s).
+GAP_PLAN = LogicParams(release_vertical_gap=True, release_gap_on_plan=True, release_gap_hold_s=0.0)
 
 
 def _with_targets(traffic: Traffic, targets_ft: list[float]) -> Traffic:

@@ -146,8 +146,12 @@ def test_lincoln_nuisance_gone_with_the_horizon(tmp_path: Path) -> None:
     """Lincoln seed 866: a 737 descending at 2000 ft/min 13,000 ft above a climbing passive
     787, never within 8 NM at 2000 ft of each other. On straight lines it levels off for
     90 s and ends 1500 ft off its plan (a nuisance: > 300 ft); with the 120 s horizon it
-    stays within 300 ft."""
-    straight = _fly(tmp_path, "")
+    stays within 300 ft. (Without the defaults' vertical gap judged on the plans, which
+    releases the pair too: the last lines.)"""
+    off = "release_vertical_gap = false"
+    straight = _fly(tmp_path, off)
     assert straight["max_alt_dev_ft"].max() > 1000.0, straight.to_string()
-    held = _fly(tmp_path, "release_vertical_horizon_s = 120.0")
+    held = _fly(tmp_path, off + "\nrelease_vertical_horizon_s = 120.0")
     assert held["max_alt_dev_ft"].max() < 300.0, held.to_string()
+    defaults = _fly(tmp_path, "")
+    assert defaults["max_alt_dev_ft"].max() < 300.0, defaults.to_string()

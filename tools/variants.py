@@ -56,9 +56,14 @@ V1 = {
     "vertical_band_max_threats": 0,
     "att_course_error_max_deg": 180.0,
 }
+# The defaults before round 44 (the vertical gap judged on the plans switched on then).
+R43 = {"release_vertical_gap": False, "release_gap_on_plan": False, "release_gap_hold_s": 0.0}
+# The straight-line form of the vertical gap (round 43's): with it, the plan form off.
+STRAIGHT = {"release_gap_on_plan": False, "release_gap_hold_s": 0.0}
 VARIANTS: dict[str, dict[str, Any]] = {
     "best": {},  # the current defaults (LogicParams)
-    "v1": V1,
+    "r43": R43,  # "best" before round 44 (every row before round 44 is over these)
+    "v1": {**V1, **R43},
     # The release from 1.5 h0 to 2.0 h0 (best before it: 1.0 to 1.5 h0).
     "rel15": {"release_miss_low": 1.5, "release_miss_high": 2.0},
     "rel10": {"release_miss_low": 1.0, "release_miss_high": 1.5},
@@ -523,6 +528,19 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "cbam25": {"crowd_blend_rad": 0.3, "att_accel_max_mps2": 2.5, "att_accel_avoiding_mps2": 1.25},
     "cb45": {"crowd_blend_rad": 0.45},
 }
+
+# Every variant but "best" was flown over the defaults before round 44 (``R43``): kept so,
+# each option it names over them (the straight-line vertical gap where it names the gap;
+# the plan form's rows with its hold whenever, as flown, unless they name another).
+for _name, _over in VARIANTS.items():
+    if _name == "best":
+        continue
+    if _name.startswith("gpp"):
+        VARIANTS[_name] = {"release_gap_hold_s": 0.0, **_over}
+    elif _over.get("release_vertical_gap"):
+        VARIANTS[_name] = {**STRAIGHT, **_over}
+    else:
+        VARIANTS[_name] = {**R43, **_over}
 
 SETS: dict[str, dict[str, Any]] = {
     "param": {

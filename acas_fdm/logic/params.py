@@ -236,7 +236,8 @@ class LogicParams:
     # same window and the opposite gaps). A vertical manoeuvre of either that closes the
     # gap ends the release on the next cycle. False: off (the paper: 1000 ft apart is
     # the edge of the protection volume, and every crossing at adjacent levels is avoided).
-    release_vertical_gap: bool = False
+    # On since round 44, in its plan form (``release_gap_on_plan``).
+    release_vertical_gap: bool = True
     # ... only for pairs whose two aircraft fly level, within this vertical speed (0:
     # whatever their vertical speeds, on the prediction alone). A climb or descent
     # through a crowd (a convergence, a split) is not a prediction to release a pair on.
@@ -255,11 +256,12 @@ class LogicParams:
     # at least v0 away now whose target is at least v0 from the own target the same way
     # round (an aircraft that leaves its level to avoid a third one must not climb into
     # the level above). False: the straight-line prediction.
-    release_gap_on_plan: bool = False
+    release_gap_on_plan: bool = True
     # ... held only against the traffic that comes within the window within this time
     # (s; 0: whenever it does). A split away from a same-level threat may dip towards
     # traffic at the next level that passes far ahead, and is back before it comes.
-    release_gap_hold_s: float = 0.0
+    # 60 s since round 44.
+    release_gap_hold_s: float = 60.0
     # ... where the band of an aircraft climbing or descending goes on this far beyond its
     # target (the capture's overshoot: the point mass's first-order tracker overshoots
     # a level by some 4 % of its last 160 m, a 6-DOF aircraft by more).
