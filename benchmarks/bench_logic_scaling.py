@@ -47,6 +47,9 @@ def traffic(n: int, seed: int = 0) -> tuple[Traffic, Plan]:
         acc_mps2=np.zeros((n, 3)),
         cooperative=rng.uniform(size=n) < 0.8,
         address=np.arange(n, dtype=np.int64) + 0xA00001,
+        # The target altitudes broadcast (where each present climb or descent ends), as
+        # the simulation gives them: the defaults' vertical gap reads them (round 44).
+        intent_alt_m=pos[:, 2] + vz * 300.0,
     )
     ahead = pos[:, :2] + 200 * NM * np.stack([np.sin(hdg), np.cos(hdg)], axis=-1)
     p = Plan(
