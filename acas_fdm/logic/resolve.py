@@ -77,9 +77,8 @@ class Traffic:
     # descent ends), NaN where none is broadcast; None: no intent at all. Used with
     # ``LogicParams.use_intent``.
     intent_alt_m: F64 | None = None
-    # (N, 3) the velocity each aircraft's plan asks for now, for
-    # ``LogicParams.passive_miss_by_plan`` (own information) and
-    # None: not used.
+    # (N, 3) the velocity each aircraft's plan asks for now (own information, not
+    # broadcast), for ``LogicParams.passive_miss_by_plan``; None: not used.
     plan_vel_mps: F64 | None = None
     # (N, 3) the velocity each cooperative aircraft's plan asks for now, as it broadcasts
     # it (its course to the next waypoint at the planned speed; the planned or present
