@@ -710,10 +710,6 @@ def vertical_gap_kept(
     # Within the horizontal window at some time from now on: now inside, or entering.
     near = np.where(moving, (disc > 0.0) & (t_out > 0.0), c < 0.0)
     t_in = np.maximum(t_in, 0.0)
-    z_in = rz + wz * t_in
-    # A window without end (no horizontal motion): kept apart only if not closing.
-    z_out = np.where(np.isfinite(t_out), rz + wz * np.where(np.isfinite(t_out), t_out, 0.0), rz)
-    stays = np.isfinite(t_out) | (rz * wz >= 0.0)
     gap = params.v0_m - SEPARATION_TOLERANCE_M
     near &= pp.offdiag
     if params.release_gap_on_plan:
@@ -727,6 +723,10 @@ def vertical_gap_kept(
         if params.release_gap_hold_s > 0.0:
             soon = near & (t_in <= params.release_gap_hold_s)
         return separated, (separated | bound_apart) & soon
+    z_in = rz + wz * t_in
+    # A window without end (no horizontal motion): kept apart only if not closing.
+    z_out = np.where(np.isfinite(t_out), rz + wz * np.where(np.isfinite(t_out), t_out, 0.0), rz)
+    stays = np.isfinite(t_out) | (rz * wz >= 0.0)
     same_side = ((z_in >= gap) & (z_out >= gap)) | ((z_in <= -gap) & (z_out <= -gap))
     separated = near & stays & same_side
     if params.release_gap_level_mps > 0.0:
@@ -755,7 +755,6 @@ def _plan_bands_apart(
     z, vz = traffic.pos_m[..., 2], traffic.vel_mps[..., 2]
     target = traffic.intent_alt_m if traffic.intent_alt_m is not None else np.full_like(z, np.nan)
     level = max(params.release_gap_level_mps, LEVEL_VS_MPS)
-
     capture = params.release_gap_capture_m
 
     def band(z_m: F64, vz_mps: F64, target_m: F64) -> tuple[F64, F64, B]:
