@@ -187,6 +187,29 @@ def setpoints(
     return Setpoints(bank_rad=bank, vs_mps=vs, tas_mps=tas)
 
 
+def along_track_room(
+    state: FleetState, env: EnvelopeArrays, params: GuidanceParams, authority: bool
+) -> F64:
+    """(N, 2) the horizontal acceleration along its track each aircraft can fly now,
+    forward and backward (``LogicParams.reaim_along``): the avoidance limit, falling
+    linearly to 0 over the last ``long_accel_max * speed_lead_s`` of true airspeed before
+    the type's fastest (forward) or slowest (backward) speed at its altitude, the residual
+    climb's floor included; with ``authority`` never above the longitudinal acceleration
+    bound."""
+    vel = air_velocity(state)
+    speed = np.sqrt(vel[:, 0] * vel[:, 0] + vel[:, 1] * vel[:, 1])
+    alt = state.pos_m[:, 2]
+    tas_min, tas_max = env.tas_limits(alt)
+    floor = env.cas_floor(alt)
+    if floor is not None:
+        tas_min = np.maximum(tas_min, np.minimum(cas_to_tas(floor, alt), speed))
+    margin = np.maximum(env.long_accel_max_mps2 * params.speed_lead_s, 1e-6)
+    fwd = _clip((tas_max - speed) / margin, np.zeros_like(speed), np.ones_like(speed))
+    bwd = _clip((speed - tas_min) / margin, np.zeros_like(speed), np.ones_like(speed))
+    top = env.long_accel_max_mps2 if authority else env.avoid_accel_max_mps2
+    return np.stack([fwd * top, bwd * top], axis=-1)
+
+
 def ceiling_vs_limit(alt_m: F64, env: EnvelopeArrays, params: GuidanceParams) -> F64:
     """The highest vertical speed the guidance commands at ``alt_m``: ``(ceiling - h) / T``
     (negative above the ceiling: back down to it), never below the descent limit.

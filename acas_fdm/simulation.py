@@ -24,12 +24,12 @@ from numpy.typing import NDArray
 from acas_fdm.aircraft import load_type
 from acas_fdm.dynamics.base import BatchDynamics, Dynamics, FleetState, InitialState, Setpoints
 from acas_fdm.geo import LocalFrame
-from acas_fdm.guidance import EnvelopeArrays, GuidanceParams, setpoints
+from acas_fdm.guidance import EnvelopeArrays, GuidanceParams, along_track_room, setpoints
 from acas_fdm.io.reports import EVENT_COLUMNS, EXTRA_COLUMNS, ReportWriter, fmt, fmt_column
 from acas_fdm.logic.attractive import attraction_direction
 from acas_fdm.logic.field import PairParameters, Perceived, pair_parameters
 from acas_fdm.logic.pairs import Layout
-from acas_fdm.logic.params import LogicParams, Resolver
+from acas_fdm.logic.params import AlongReaim, LogicParams, Resolver
 from acas_fdm.logic.resolve import Plan, Traffic, commands
 from acas_fdm.logic.sliding import MODE_NAMES
 from acas_fdm.monitor import Event, ManoeuvreMonitor, SeparationMonitor
@@ -448,6 +448,13 @@ def run_batch(
                         routes.intent_altitude(state.pos_m).reshape(shape)
                         if params.use_intent or params.release_gap_on_plan
                         else None
+                    ),
+                    along_room_mps2=(
+                        None
+                        if params.reaim_along is AlongReaim.NONE
+                        else along_track_room(
+                            state, env, guidance, params.reaim_along is AlongReaim.AUTHORITY
+                        ).reshape(*shape, 2)
                     ),
                 )
                 accel_b, avo = commands(

@@ -542,6 +542,23 @@ for _name, _over in VARIANTS.items():
     else:
         VARIANTS[_name] = {**R43, **_over}
 
+# Round 45 on: every variant over the shipped defaults (round 44's), as "best" is.
+VARIANTS.update(
+    {
+        # The along-track force an aircraft cannot fly turned across its track
+        # (``reaim_along``): beyond its speed range's room, or beyond its thrust as well.
+        "ra_env": {"reaim_along": "envelope"},
+        "ra_auth": {"reaim_along": "authority"},
+        "ra_env5": {"reaim_along": "envelope", "reaim_share": 0.5},
+        "ra_envp": {"reaim_along": "envelope", "reaim_passive_only": True},
+        "ra_envp5": {"reaim_along": "envelope", "reaim_passive_only": True, "reaim_share": 0.5},
+        "ra_envp7": {"reaim_along": "envelope", "reaim_passive_only": True, "reaim_share": 0.7},
+        "ra_authp": {"reaim_along": "authority", "reaim_passive_only": True},
+        "ra_env3": {"reaim_along": "envelope", "reaim_share": 0.3},
+        "ra_auth3": {"reaim_along": "authority", "reaim_share": 0.3},
+    }
+)
+
 SETS: dict[str, dict[str, Any]] = {
     "param": {
         "base": "safety-encounters.toml",

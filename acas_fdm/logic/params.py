@@ -29,6 +29,18 @@ class ThresholdRule(Enum):
     EXPLICIT = "explicit"  # k given as ``ratio_k``
 
 
+class AlongReaim(Enum):
+    """What becomes of the part of an aircraft's horizontal avoidance force along its own
+    track that it cannot fly (``LogicParams.reaim_along``)."""
+
+    NONE = "none"  # asked for as it is (the guidance clips it): the paper's isotropic point
+    # The part beyond the speed envelope's room (near the type's slowest or fastest speed
+    # at its altitude) is turned across the track.
+    ENVELOPE = "envelope"
+    # ... and the part beyond the longitudinal acceleration bound (thrust, 0.5-0.6 kt/s).
+    AUTHORITY = "authority"
+
+
 class SignBy(Enum):
     """What signs the horizontal sliding direction: relative velocity or acceleration."""
 
@@ -190,6 +202,25 @@ class LogicParams:
     crowd_blend_rad: float = 0.0
     crowd_blend_visible: int = 1
     raw_cap_factor: float = 100.0  # Saturation.URGENCY only
+    # An along-track force an airliner cannot fly: a sliding force along the own track
+    # (an intruder crossing ahead, passed by speeding up or braking) asks for a speed
+    # change, but the type's speed range at cruise altitudes is narrow and its thrust gives
+    # a tenth of the acceleration a bank gives. With ``reaim_along`` the part of each
+    # aircraft's summed horizontal force (after saturation) along its track beyond what it
+    # can fly now (``Traffic.along_room_mps2``: forward and backward) is turned across the
+    # track, to the side that opens the predicted misses of the pairs that asked for it:
+    # pair j weighs by its force's along-track part, and its side is ``c . (-m_j) / |m_j|``
+    # (c: right of the own track, m_j: where j will be at the closest point of approach),
+    # to the right where the miss is under ``reaim_tie_h0`` h0 (rules of the air). Per
+    # aircraft, on the sum, like the saturation: every pair force stays exactly
+    # antisymmetric. The horizontal norm never grows.
+    reaim_along: AlongReaim = AlongReaim.NONE
+    reaim_tie_h0: float = 0.1
+    reaim_share: float = 1.0  # the share of the excess turned across the track
+    # Only the passive intruders' share of the excess (their forces' along-track parts
+    # over all the pairs'), to their sides: a cooperative pair's other aircraft makes the
+    # speed change it cannot (and a crowd of cooperative aircraft is not touched).
+    reaim_passive_only: bool = False
     # Release of pairs that will not conflict: a pair's force is scaled by a fade from 1,
     # where its predicted miss distance (scaled distance at the closest point of approach
     # of the straight-line prediction, the pair's current distance if it is parting) is at

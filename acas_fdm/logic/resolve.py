@@ -36,6 +36,7 @@ from acas_fdm.logic.field import (
 from acas_fdm.logic.pairs import G, Layout, dense
 from acas_fdm.logic.params import (
     SEPARATION_TOLERANCE_M,
+    AlongReaim,
     BandOnPlan,
     FleeBy,
     LevelOff,
@@ -85,6 +86,10 @@ class Traffic:
     # vertical speed: ``LogicParams.release_plan_vertical``), for
     # ``LogicParams.release_crowd_on_plan``; None: not used.
     intent_vel_mps: F64 | None = None
+    # (N, 2) the horizontal acceleration along its own track each aircraft can fly now,
+    # forward and backward (>= 0, its speed range and thrust), for
+    # ``LogicParams.reaim_along``; None: not used.
+    along_room_mps2: F64 | None = None
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -243,6 +248,16 @@ def avoidance(
         norm = _norm3(force)[..., None]
         cap = u_max_mps2[..., None]
         force = np.where(norm > cap, force * cap / np.where(norm > 0.0, norm, 1.0), force)
+    if params.reaim_along is not AlongReaim.NONE and traffic.along_room_mps2 is not None:
+        force = reaim_along(
+            force,
+            pair_force,
+            pp,
+            traffic.vel_mps,
+            traffic.along_room_mps2,
+            params,
+            np.broadcast_to(lay.oth(traffic.cooperative), pair_shape),
+        )
     return Avoidance(
         force=force,
         pair_force=pair_force,
@@ -253,6 +268,63 @@ def avoidance(
         separated=separated,
         gap_held=gap_held,
     )
+
+
+def reaim_along(
+    force_mps2: F64,
+    pair_force_mps2: F64,
+    pp: PairParameters,
+    vel_mps: F64,
+    room_mps2: F64,
+    params: LogicParams,
+    intruder_cooperative: B,
+) -> F64:
+    """Each aircraft's summed force with the along-track part it cannot fly turned across
+    its track (``LogicParams.reaim_along``). The excess ``e`` of the along-track part over
+    ``[-room[1], room[0]]`` (times ``reaim_share``) is shared among the pairs by their
+    forces' along-track parts ``w_j`` (with ``reaim_passive_only``, the passive intruders'
+    shares only: the rest stays along the track) and each share turned across the track to
+    pair j's side, ``c . (-m_j) / max(|m_j|, m_tie)`` plus the rules of the air's right turn
+    ``1 - |m_j| / m_tie`` under ``m_tie`` (``m_j``: where j will be, relative to the own
+    aircraft, at the closest point of approach). The horizontal norm is capped at the
+    force's own; an aircraft with nothing to turn (or not moving) keeps its force bit for
+    bit."""
+    vx, vy = vel_mps[..., 0], vel_mps[..., 1]
+    speed = np.sqrt(vx * vx + vy * vy)
+    moving = speed > 1.0
+    safe = np.where(moving, speed, 1.0)
+    tx, ty = vx / safe, vy / safe  # own track; right of it: (ty, -tx)
+    fx, fy = force_mps2[..., 0], force_mps2[..., 1]
+    f_t = fx * tx + fy * ty
+    f_c = fx * ty - fy * tx
+    kept = np.minimum(np.maximum(f_t, -room_mps2[..., 1]), room_mps2[..., 0])
+    excess = (f_t - kept) * params.reaim_share  # signed, along the track
+    weight = np.abs(
+        pair_force_mps2[..., 0] * tx[..., None] + pair_force_mps2[..., 1] * ty[..., None]
+    )
+    total = weight.sum(axis=-1)
+    if params.reaim_passive_only:
+        weight = np.where(intruder_cooperative, 0.0, weight)
+    mx, my = cpa_offset(pp.r, pp.w)  # j relative to the own aircraft at the CPA
+    m_norm = np.sqrt(mx * mx + my * my)
+    m_tie = params.reaim_tie_h0 * params.h0_m
+    away = -(mx * ty[..., None] - my * tx[..., None]) + np.maximum(m_tie - m_norm, 0.0)
+    side = away / np.maximum(m_norm, max(m_tie, 1e-9))
+    side = np.where(weight > 0.0, side, 0.0)
+    div = np.where(total > 0.0, total, 1.0)
+    share = weight.sum(axis=-1) / div  # of the excess turned
+    sense = (weight * side).sum(axis=-1) / div  # share x the mean side of those pairs
+    a_t = f_t - excess * share
+    a_c = f_c + np.abs(excess) * sense
+    norm = np.sqrt(fx * fx + fy * fy)
+    size = np.sqrt(a_t * a_t + a_c * a_c)
+    shrink = np.where(size > norm, norm / np.where(size > 0.0, size, 1.0), 1.0)
+    a_t, a_c = a_t * shrink, a_c * shrink
+    turned = moving & (excess != 0.0) & (share > 0.0)
+    out = force_mps2.copy()
+    out[..., 0] = np.where(turned, a_t * tx + a_c * ty, fx)
+    out[..., 1] = np.where(turned, a_t * ty - a_c * tx, fy)
+    return out
 
 
 def _avoiding_pairs_only(

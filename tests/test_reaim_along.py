@@ -1,0 +1,191 @@
+"""The along-track force an airliner cannot fly, turned across its track (issue 9, round
+45): ``reaim_along``, ``reaim_share``, ``reaim_passive_only``, ``reaim_tie_h0`` and the
+guidance's ``along_track_room``."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from acas_fdm.aircraft import load_type
+from acas_fdm.dynamics.base import FleetState
+from acas_fdm.guidance import EnvelopeArrays, GuidanceParams, along_track_room
+from acas_fdm.logic.params import AlongReaim, LogicParams
+from acas_fdm.logic.resolve import Traffic, avoidance, reaim_along
+from acas_fdm.units import FT, KT, NM
+
+V = 450.0 * KT
+Z0 = 33000.0 * FT
+ENV = LogicParams(reaim_along=AlongReaim.ENVELOPE)
+ENV_P = replace(ENV, reaim_passive_only=True)
+VEL_J = [V * np.sqrt(0.5), V * np.sqrt(0.5), 0.0]
+
+
+def _crossing(coop: bool, room: tuple[float, float] | None) -> Traffic:
+    """Own aircraft flying north at V; the intruder 6 NM west and 8 NM north, flying
+    north-east at V, 300 ft above: it crosses ahead from the left, and the sliding force
+    asks own aircraft for a speed change (along its track: braking)."""
+    pos = np.array([[0.0, 0.0, Z0], [-6.0 * NM, 8.0 * NM, Z0 + 300.0 * FT]])
+    vel = np.array([[0.0, V, 0.0], VEL_J])
+    return Traffic(
+        pos_m=pos,
+        vel_mps=vel,
+        acc_mps2=np.zeros((2, 3)),
+        cooperative=np.array([True, coop]),
+        address=np.array([1, 2]),
+        along_room_mps2=None if room is None else np.array([room, room], dtype=float),
+    )
+
+
+def test_off_or_without_a_room_the_forces_are_the_defaults_bit_for_bit() -> None:
+    u = np.full(2, 3.0)
+    best = avoidance(_crossing(False, (0.0, 0.0)), LogicParams(), u)
+    # reaim_along on, but no room given (the simulation gives none when it is off).
+    got = avoidance(_crossing(False, None), ENV, u)
+    np.testing.assert_array_equal(got.force, best.force)
+    # Room enough for every along-track part: nothing to turn.
+    roomy = avoidance(_crossing(False, (10.0, 10.0)), ENV, u)
+    np.testing.assert_array_equal(roomy.force, best.force)
+
+
+def test_a_force_along_the_track_with_no_room_turns_across_it_away_from_the_miss() -> None:
+    u = np.full(2, 3.0)
+    best = avoidance(_crossing(False, None), LogicParams(), u)
+    f = best.force[0]
+    assert abs(f[1]) > 2.0 * abs(f[0])  # mostly along the own track (north)
+    got = avoidance(_crossing(False, (0.0, 0.0)), ENV, u)
+    g = got.force[0]
+    assert g[1] == 0.0  # no along-track part left: the aircraft can fly none
+    # Where the intruder will be at the closest point of approach: the own aircraft turns
+    # away from it.
+    r = np.array([-6.0 * NM, 8.0 * NM])
+    w = np.array(VEL_J[:2]) - np.array([0.0, V])
+    t = -(r @ w) / (w @ w)
+    m = r + w * t
+    assert np.sign(g[0]) == -np.sign(m[0])
+    assert abs(g[0]) > 0.0
+    assert np.hypot(*g[:2]) <= np.hypot(*f[:2]) * (1.0 + 1e-12)  # the norm never grows
+    np.testing.assert_array_equal(got.pair_force, best.pair_force)  # pairs untouched
+    assert g[2] == f[2]
+
+
+def test_a_share_turns_part_of_the_excess_and_keeps_the_rest_along_the_track() -> None:
+    u = np.full(2, 3.0)
+    f = avoidance(_crossing(False, None), LogicParams(), u).force[0]
+    half = avoidance(_crossing(False, (0.0, 0.0)), replace(ENV, reaim_share=0.5), u).force[0]
+    full = avoidance(_crossing(False, (0.0, 0.0)), ENV, u).force[0]
+    np.testing.assert_allclose(half[1], 0.5 * f[1], rtol=1e-12)
+    assert 0.0 < abs(half[0]) < abs(full[0])
+
+
+def test_passive_only_leaves_a_cooperative_pair_alone_and_turns_a_passive_one() -> None:
+    u = np.full(2, 3.0)
+    coop = avoidance(_crossing(True, (0.0, 0.0)), ENV_P, u)
+    best = avoidance(_crossing(True, None), LogicParams(), u)
+    np.testing.assert_array_equal(coop.force, best.force)
+    passive = avoidance(_crossing(False, (0.0, 0.0)), ENV_P, u)
+    full = avoidance(_crossing(False, (0.0, 0.0)), ENV, u)
+    np.testing.assert_array_equal(passive.force, full.force)  # its only pair is passive
+
+
+def _rot(theta: float) -> np.ndarray:
+    c, s = np.cos(theta), np.sin(theta)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    x=st.floats(-30.0, 30.0),
+    y=st.floats(-30.0, 30.0),
+    dz=st.floats(-900.0, 900.0),
+    hdg=st.floats(0.0, 2.0 * np.pi),
+    hdg2=st.floats(0.0, 2.0 * np.pi),
+    fwd=st.floats(0.0, 3.0),
+    bwd=st.floats(0.0, 3.0),
+    theta=st.floats(0.0, 2.0 * np.pi),
+    share=st.floats(0.1, 1.0),
+)
+def test_the_turned_force_turns_with_the_picture_and_never_grows(
+    x: float,
+    y: float,
+    dz: float,
+    hdg: float,
+    hdg2: float,
+    fwd: float,
+    bwd: float,
+    theta: float,
+    share: float,
+) -> None:
+    """Rotating the whole picture about the vertical rotates each aircraft's force (the
+    room is along each own track, rotating with it), and the horizontal norm is never above
+    the unturned force's."""
+    pos = np.array([[0.0, 0.0, Z0], [x * NM, y * NM, Z0 + dz * FT]])
+    vel = np.array(
+        [[V * np.sin(hdg), V * np.cos(hdg), 0.0], [V * np.sin(hdg2), V * np.cos(hdg2), 0.0]]
+    )
+    params = replace(ENV, reaim_share=share)
+    room = np.array([[fwd, bwd], [fwd, bwd]])
+    u = np.full(2, 3.0)
+
+    def picture(rot: np.ndarray) -> Traffic:
+        return Traffic(
+            pos_m=pos @ rot.T,
+            vel_mps=vel @ rot.T,
+            acc_mps2=np.zeros((2, 3)),
+            cooperative=np.array([True, False]),
+            address=np.array([1, 2]),
+            along_room_mps2=room,
+        )
+
+    base = avoidance(picture(np.eye(3)), params, u)
+    rot = _rot(theta)
+    turned = avoidance(picture(rot), params, u)
+    scale = max(1.0, float(np.abs(base.force).max()))
+    np.testing.assert_allclose(turned.force, base.force @ rot.T, atol=1e-9 * scale)
+    plain = avoidance(picture(np.eye(3)), LogicParams(), u)
+    assert np.all(
+        np.hypot(base.force[:, 0], base.force[:, 1])
+        <= np.hypot(plain.force[:, 0], plain.force[:, 1]) * (1.0 + 1e-12) + 1e-15
+    )
+
+
+def test_reaim_along_kept_where_nothing_is_in_excess() -> None:
+    """The function alone: a force within the room is returned bit for bit."""
+    t = _crossing(False, (5.0, 5.0))
+    params = LogicParams()
+    avo = avoidance(t, params, np.full(2, 3.0))
+    assert t.along_room_mps2 is not None
+    got = reaim_along(
+        avo.force,
+        avo.pair_force,
+        avo.pairs,
+        t.vel_mps,
+        t.along_room_mps2,
+        ENV,
+        np.broadcast_to(t.cooperative[None, :], (2, 2)),
+    )
+    np.testing.assert_array_equal(got, avo.force)
+
+
+def test_the_room_falls_to_zero_at_the_speed_range_s_edges() -> None:
+    env = EnvelopeArrays.of([load_type("A320").envelope] * 3)
+    alt = np.full(3, Z0)
+    tas_min, tas_max = env.tas_limits(alt)
+    speeds = np.array([tas_min[0], 0.5 * (tas_min[0] + tas_max[0]), tas_max[0]])
+    state = FleetState(
+        pos_m=np.stack([np.zeros(3), np.zeros(3), alt], axis=-1),
+        vel_mps=np.stack([np.zeros(3), speeds, np.zeros(3)], axis=-1),
+        bank_rad=np.zeros(3),
+    )
+    gp = GuidanceParams()
+    room = along_track_room(state, env, gp, authority=False)
+    top = env.avoid_accel_max_mps2[0]
+    np.testing.assert_allclose(room[0], [top, 0.0])  # slowest: can only speed up
+    np.testing.assert_allclose(room[1], [top, top])
+    np.testing.assert_allclose(room[2], [0.0, top])  # fastest: can only brake
+    auth = along_track_room(state, env, gp, authority=True)
+    np.testing.assert_allclose(auth[1], [env.long_accel_max_mps2[0]] * 2)
+    assert np.all(room >= 0.0)
