@@ -20,6 +20,9 @@ import time
 
 import numpy as np
 
+from acas_fdm.aircraft import load_type
+from acas_fdm.dynamics.base import FleetState
+from acas_fdm.guidance import EnvelopeArrays, GuidanceParams, along_track_room
 from acas_fdm.logic.params import LogicParams
 from acas_fdm.logic.resolve import Plan, Traffic, commands
 from acas_fdm.neighbours import layout_within
@@ -50,6 +53,14 @@ def traffic(n: int, seed: int = 0) -> tuple[Traffic, Plan]:
         # The target altitudes broadcast (where each present climb or descent ends), as
         # the simulation gives them: the defaults' vertical gap reads them (round 44).
         intent_alt_m=pos[:, 2] + vz * 300.0,
+        # The along-track room the simulation gives (round 45's re-aim reads it): every
+        # aircraft an A320 here, so some fly at the edge of its speed range.
+        along_room_mps2=along_track_room(
+            FleetState(pos_m=pos, vel_mps=vel, bank_rad=np.zeros(n)),
+            EnvelopeArrays.of([load_type("A320").envelope] * n),
+            GuidanceParams(),
+            authority=False,
+        ),
     )
     ahead = pos[:, :2] + 200 * NM * np.stack([np.sin(hdg), np.cos(hdg)], axis=-1)
     p = Plan(

@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 from acas_fdm.io import load_scenario
-from acas_fdm.logic.params import Resolver
+from acas_fdm.logic.params import AlongReaim, Resolver
 from acas_fdm.scenario import Equipage, Model
 from acas_fdm.simulation import run
 
@@ -51,6 +51,7 @@ BEFORE_ISSUE_9 = {
     "vertical_split_passive": False,
     "normal_blend": 0.0,
     "vertical_band_m": 0.0,
+    "reaim_along": AlongReaim.NONE,  # (round 45's re-aim alone saves lincoln-passive-crossing)
 }
 
 

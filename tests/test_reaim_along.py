@@ -5,21 +5,27 @@ guidance's ``along_track_room``."""
 from __future__ import annotations
 
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
-from hypothesis import given, settings
+import pytest
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from acas_fdm.aircraft import load_type
 from acas_fdm.dynamics.base import FleetState
 from acas_fdm.guidance import EnvelopeArrays, GuidanceParams, along_track_room
-from acas_fdm.logic.params import AlongReaim, LogicParams
+from acas_fdm.io import load_scenario
+from acas_fdm.logic.params import AlongReaim, LogicParams, Resolver
 from acas_fdm.logic.resolve import Traffic, avoidance, reaim_along
+from acas_fdm.scenario import Model
+from acas_fdm.simulation import run
 from acas_fdm.units import FT, KT, NM
 
 V = 450.0 * KT
 Z0 = 33000.0 * FT
-ENV = LogicParams(reaim_along=AlongReaim.ENVELOPE)
+OFF = LogicParams(reaim_along=AlongReaim.NONE)
+ENV = LogicParams(reaim_along=AlongReaim.ENVELOPE, reaim_share=1.0, reaim_passive_only=False)
 ENV_P = replace(ENV, reaim_passive_only=True)
 VEL_J = [V * np.sqrt(0.5), V * np.sqrt(0.5), 0.0]
 
@@ -42,7 +48,7 @@ def _crossing(coop: bool, room: tuple[float, float] | None) -> Traffic:
 
 def test_off_or_without_a_room_the_forces_are_the_defaults_bit_for_bit() -> None:
     u = np.full(2, 3.0)
-    best = avoidance(_crossing(False, (0.0, 0.0)), LogicParams(), u)
+    best = avoidance(_crossing(False, (0.0, 0.0)), OFF, u)
     # reaim_along on, but no room given (the simulation gives none when it is off).
     got = avoidance(_crossing(False, None), ENV, u)
     np.testing.assert_array_equal(got.force, best.force)
@@ -53,7 +59,7 @@ def test_off_or_without_a_room_the_forces_are_the_defaults_bit_for_bit() -> None
 
 def test_a_force_along_the_track_with_no_room_turns_across_it_away_from_the_miss() -> None:
     u = np.full(2, 3.0)
-    best = avoidance(_crossing(False, None), LogicParams(), u)
+    best = avoidance(_crossing(False, None), OFF, u)
     f = best.force[0]
     assert abs(f[1]) > 2.0 * abs(f[0])  # mostly along the own track (north)
     got = avoidance(_crossing(False, (0.0, 0.0)), ENV, u)
@@ -74,17 +80,26 @@ def test_a_force_along_the_track_with_no_room_turns_across_it_away_from_the_miss
 
 def test_a_share_turns_part_of_the_excess_and_keeps_the_rest_along_the_track() -> None:
     u = np.full(2, 3.0)
-    f = avoidance(_crossing(False, None), LogicParams(), u).force[0]
+    f = avoidance(_crossing(False, None), OFF, u).force[0]
     half = avoidance(_crossing(False, (0.0, 0.0)), replace(ENV, reaim_share=0.5), u).force[0]
     full = avoidance(_crossing(False, (0.0, 0.0)), ENV, u).force[0]
     np.testing.assert_allclose(half[1], 0.5 * f[1], rtol=1e-12)
     assert 0.0 < abs(half[0]) < abs(full[0])
 
 
+def test_the_defaults_turn_half_the_excess_against_passive_intruders_only() -> None:
+    d = LogicParams()
+    assert d.reaim_along is AlongReaim.ENVELOPE and d.reaim_passive_only and d.reaim_share == 0.5
+    u = np.full(2, 3.0)
+    half = replace(ENV, reaim_share=0.5, reaim_passive_only=True)
+    got = avoidance(_crossing(False, (0.0, 0.0)), d, u).force
+    np.testing.assert_array_equal(got, avoidance(_crossing(False, (0.0, 0.0)), half, u).force)
+
+
 def test_passive_only_leaves_a_cooperative_pair_alone_and_turns_a_passive_one() -> None:
     u = np.full(2, 3.0)
     coop = avoidance(_crossing(True, (0.0, 0.0)), ENV_P, u)
-    best = avoidance(_crossing(True, None), LogicParams(), u)
+    best = avoidance(_crossing(True, None), OFF, u)
     np.testing.assert_array_equal(coop.force, best.force)
     passive = avoidance(_crossing(False, (0.0, 0.0)), ENV_P, u)
     full = avoidance(_crossing(False, (0.0, 0.0)), ENV, u)
@@ -126,6 +141,10 @@ def test_the_turned_force_turns_with_the_picture_and_never_grows(
     vel = np.array(
         [[V * np.sin(hdg), V * np.cos(hdg), 0.0], [V * np.sin(hdg2), V * np.cos(hdg2), 0.0]]
     )
+    # An exactly static pair (the same velocity to the last bit) is a case of its own: its
+    # closing rate is 0 and a rotation's rounding makes it closing or parting (the logic's
+    # ``ignore_diverging``, with or without the re-aim).
+    assume(float(np.hypot(*(vel[1, :2] - vel[0, :2]))) > 1.0)
     params = replace(ENV, reaim_share=share)
     room = np.array([[fwd, bwd], [fwd, bwd]])
     u = np.full(2, 3.0)
@@ -145,7 +164,7 @@ def test_the_turned_force_turns_with_the_picture_and_never_grows(
     turned = avoidance(picture(rot), params, u)
     scale = max(1.0, float(np.abs(base.force).max()))
     np.testing.assert_allclose(turned.force, base.force @ rot.T, atol=1e-9 * scale)
-    plain = avoidance(picture(np.eye(3)), LogicParams(), u)
+    plain = avoidance(picture(np.eye(3)), OFF, u)
     assert np.all(
         np.hypot(base.force[:, 0], base.force[:, 1])
         <= np.hypot(plain.force[:, 0], plain.force[:, 1]) * (1.0 + 1e-12) + 1e-15
@@ -155,8 +174,7 @@ def test_the_turned_force_turns_with_the_picture_and_never_grows(
 def test_reaim_along_kept_where_nothing_is_in_excess() -> None:
     """The function alone: a force within the room is returned bit for bit."""
     t = _crossing(False, (5.0, 5.0))
-    params = LogicParams()
-    avo = avoidance(t, params, np.full(2, 3.0))
+    avo = avoidance(t, OFF, np.full(2, 3.0))
     assert t.along_room_mps2 is not None
     got = reaim_along(
         avo.force,
@@ -189,3 +207,31 @@ def test_the_room_falls_to_zero_at_the_speed_range_s_edges() -> None:
     auth = along_track_room(state, env, gp, authority=True)
     np.testing.assert_allclose(auth[1], [env.long_accel_max_mps2[0]] * 2)
     assert np.all(room >= 0.0)
+
+
+REGRESSIONS = sorted((Path(__file__).resolve().parent / "data" / "reaim").glob("*.toml"))
+
+
+@pytest.mark.parametrize("path", REGRESSIONS, ids=lambda p: p.stem)
+def test_the_encounters_the_re_aim_keeps_and_round_44_lost(path: Path) -> None:
+    """Mixdev's two-intruder encounters lost with round 44's defaults: kept with the
+    shipped ones, lost with the re-aim off and without avoidance (so the test can fail)."""
+    s = load_scenario(path)
+
+    def flown(logic: LogicParams) -> tuple[int, int]:
+        r = run(replace(s, logic=logic), model=Model.POINTMASS)
+        return r.los, r.nmac
+
+    assert flown(replace(s.logic, resolver=Resolver.SFF)) == (0, 0)
+    assert flown(replace(s.logic, resolver=Resolver.SFF, reaim_along=AlongReaim.NONE))[0] > 0
+    assert flown(replace(s.logic, resolver=Resolver.NONE))[0] > 0
+
+
+def test_on_jsbsim_the_re_aim_keeps_mixdev_20708() -> None:
+    """The same on JSBSim's models, where it holds (mixdev 20931 still loses there: 3.67 NM
+    with the re-aim, 3.19 NM without)."""
+    s = load_scenario(Path(__file__).resolve().parent / "data" / "reaim" / "mixdev-20708.toml")
+    shipped = run(replace(s, logic=replace(s.logic, resolver=Resolver.SFF)), model=Model.JSBSIM)
+    assert (shipped.los, shipped.nmac) == (0, 0)
+    off = replace(s.logic, resolver=Resolver.SFF, reaim_along=AlongReaim.NONE)
+    assert run(replace(s, logic=off), model=Model.JSBSIM).los > 0

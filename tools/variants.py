@@ -542,20 +542,33 @@ for _name, _over in VARIANTS.items():
     else:
         VARIANTS[_name] = {**R43, **_over}
 
-# Round 45 on: every variant over the shipped defaults (round 44's), as "best" is.
+# The along-track re-aim (round 45) switched off, as every variant before it was flown.
+R44 = {"reaim_along": "none", "reaim_passive_only": False, "reaim_share": 1.0}
+for _name in list(VARIANTS):
+    if _name != "best":
+        VARIANTS[_name] = {**R44, **VARIANTS[_name]}
+VARIANTS["r44"] = R44  # "best" before round 45
+
+
+def _reaim(mode: str, passive_only: bool = False, share: float = 1.0) -> dict[str, Any]:
+    return {"reaim_along": mode, "reaim_passive_only": passive_only, "reaim_share": share}
+
+
+# Round 45: over round 44's defaults (R44 plus what each names). The along-track force an
+# aircraft cannot fly turned across its track (``reaim_along``): beyond its speed range's
+# room ("env"), or beyond its thrust as well ("auth"); every pair's share or the passive
+# intruders' only ("p"); the whole excess or a share of it (the digit: tenths).
 VARIANTS.update(
     {
-        # The along-track force an aircraft cannot fly turned across its track
-        # (``reaim_along``): beyond its speed range's room, or beyond its thrust as well.
-        "ra_env": {"reaim_along": "envelope"},
-        "ra_auth": {"reaim_along": "authority"},
-        "ra_env5": {"reaim_along": "envelope", "reaim_share": 0.5},
-        "ra_envp": {"reaim_along": "envelope", "reaim_passive_only": True},
-        "ra_envp5": {"reaim_along": "envelope", "reaim_passive_only": True, "reaim_share": 0.5},
-        "ra_envp7": {"reaim_along": "envelope", "reaim_passive_only": True, "reaim_share": 0.7},
-        "ra_authp": {"reaim_along": "authority", "reaim_passive_only": True},
-        "ra_env3": {"reaim_along": "envelope", "reaim_share": 0.3},
-        "ra_auth3": {"reaim_along": "authority", "reaim_share": 0.3},
+        "ra_env": _reaim("envelope"),
+        "ra_auth": _reaim("authority"),
+        "ra_env5": _reaim("envelope", share=0.5),
+        "ra_env3": _reaim("envelope", share=0.3),
+        "ra_auth3": _reaim("authority", share=0.3),
+        "ra_envp": _reaim("envelope", True),
+        "ra_envp5": _reaim("envelope", True, 0.5),  # the defaults since round 45
+        "ra_envp7": _reaim("envelope", True, 0.7),
+        "ra_authp": _reaim("authority", True),
     }
 )
 

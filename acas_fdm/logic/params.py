@@ -213,14 +213,15 @@ class LogicParams:
     # (c: right of the own track, m_j: where j will be at the closest point of approach),
     # to the right where the miss is under ``reaim_tie_h0`` h0 (rules of the air). Per
     # aircraft, on the sum, like the saturation: every pair force stays exactly
-    # antisymmetric. The horizontal norm never grows.
-    reaim_along: AlongReaim = AlongReaim.NONE
+    # antisymmetric. The horizontal norm never grows. Round 45: on by default (half the
+    # excess, against passive intruders only: docs/experiments.md, "Round 45").
+    reaim_along: AlongReaim = AlongReaim.ENVELOPE
     reaim_tie_h0: float = 0.1
-    reaim_share: float = 1.0  # the share of the excess turned across the track
+    reaim_share: float = 0.5  # the share of the excess turned across the track
     # Only the passive intruders' share of the excess (their forces' along-track parts
     # over all the pairs'), to their sides: a cooperative pair's other aircraft makes the
     # speed change it cannot (and a crowd of cooperative aircraft is not touched).
-    reaim_passive_only: bool = False
+    reaim_passive_only: bool = True
     # Release of pairs that will not conflict: a pair's force is scaled by a fade from 1,
     # where its predicted miss distance (scaled distance at the closest point of approach
     # of the straight-line prediction, the pair's current distance if it is parting) is at

@@ -288,29 +288,40 @@ def reaim_along(
     ``1 - |m_j| / m_tie`` under ``m_tie`` (``m_j``: where j will be, relative to the own
     aircraft, at the closest point of approach). The horizontal norm is capped at the
     force's own; an aircraft with nothing to turn (or not moving) keeps its force bit for
-    bit."""
-    vx, vy = vel_mps[..., 0], vel_mps[..., 1]
+    bit. The pairs are read at the aircraft with an excess only (any batch shape)."""
+    k = pair_force_mps2.shape[-2]
+    flat = force_mps2.reshape(-1, 3)
+    vel = np.broadcast_to(vel_mps, force_mps2.shape).reshape(-1, 3)
+    room = np.broadcast_to(room_mps2, (*force_mps2.shape[:-1], 2)).reshape(-1, 2)
+    vx, vy = vel[:, 0], vel[:, 1]
     speed = np.sqrt(vx * vx + vy * vy)
-    moving = speed > 1.0
-    safe = np.where(moving, speed, 1.0)
+    safe = np.where(speed > 1.0, speed, 1.0)
     tx, ty = vx / safe, vy / safe  # own track; right of it: (ty, -tx)
-    fx, fy = force_mps2[..., 0], force_mps2[..., 1]
+    fx, fy = flat[:, 0], flat[:, 1]
     f_t = fx * tx + fy * ty
-    f_c = fx * ty - fy * tx
-    kept = np.minimum(np.maximum(f_t, -room_mps2[..., 1]), room_mps2[..., 0])
+    kept = np.minimum(np.maximum(f_t, -room[:, 1]), room[:, 0])
     excess = (f_t - kept) * params.reaim_share  # signed, along the track
-    weight = np.abs(
-        pair_force_mps2[..., 0] * tx[..., None] + pair_force_mps2[..., 1] * ty[..., None]
-    )
+    (rows,) = np.nonzero((excess != 0.0) & (speed > 1.0))
+    if rows.size == 0:
+        return force_mps2
+    tx, ty, fx, fy, f_t, excess = tx[rows], ty[rows], fx[rows], fy[rows], f_t[rows], excess[rows]
+    f_c = fx * ty - fy * tx
+
+    def at(a: NDArray[G], extra: tuple[int, ...]) -> NDArray[G]:
+        full = np.broadcast_to(a, (*force_mps2.shape[:-1], k, *extra))
+        return np.take(full.reshape(-1, k, *extra), rows, axis=0)
+
+    pf = at(pair_force_mps2, (3,))
+    r, w = at(pp.r, (3,)), at(pp.w, (3,))
+    weight = np.abs(pf[..., 0] * tx[:, None] + pf[..., 1] * ty[:, None])
     total = weight.sum(axis=-1)
     if params.reaim_passive_only:
-        weight = np.where(intruder_cooperative, 0.0, weight)
-    mx, my = cpa_offset(pp.r, pp.w)  # j relative to the own aircraft at the CPA
+        weight = np.where(at(intruder_cooperative, ()), 0.0, weight)
+    mx, my = cpa_offset(r, w)  # j relative to the own aircraft at the CPA
     m_norm = np.sqrt(mx * mx + my * my)
     m_tie = params.reaim_tie_h0 * params.h0_m
-    away = -(mx * ty[..., None] - my * tx[..., None]) + np.maximum(m_tie - m_norm, 0.0)
-    side = away / np.maximum(m_norm, max(m_tie, 1e-9))
-    side = np.where(weight > 0.0, side, 0.0)
+    away = -(mx * ty[:, None] - my * tx[:, None]) + np.maximum(m_tie - m_norm, 0.0)
+    side = np.where(weight > 0.0, away / np.maximum(m_norm, max(m_tie, 1e-9)), 0.0)
     div = np.where(total > 0.0, total, 1.0)
     share = weight.sum(axis=-1) / div  # of the excess turned
     sense = (weight * side).sum(axis=-1) / div  # share x the mean side of those pairs
@@ -320,11 +331,11 @@ def reaim_along(
     size = np.sqrt(a_t * a_t + a_c * a_c)
     shrink = np.where(size > norm, norm / np.where(size > 0.0, size, 1.0), 1.0)
     a_t, a_c = a_t * shrink, a_c * shrink
-    turned = moving & (excess != 0.0) & (share > 0.0)
-    out = force_mps2.copy()
-    out[..., 0] = np.where(turned, a_t * tx + a_c * ty, fx)
-    out[..., 1] = np.where(turned, a_t * ty - a_c * tx, fy)
-    return out
+    turned = share > 0.0
+    out = flat.copy()
+    out[rows, 0] = np.where(turned, a_t * tx + a_c * ty, fx)
+    out[rows, 1] = np.where(turned, a_t * ty - a_c * tx, fy)
+    return out.reshape(force_mps2.shape)
 
 
 def _avoiding_pairs_only(
