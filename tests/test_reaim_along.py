@@ -46,15 +46,19 @@ def _crossing(coop: bool, room: tuple[float, float] | None) -> Traffic:
     )
 
 
+def _force(coop: bool, room: tuple[float, float] | None, params: LogicParams) -> np.ndarray:
+    return avoidance(_crossing(coop, room), params, np.full(2, 3.0)).force
+
+
+NO_ROOM = (0.0, 0.0)
+
+
 def test_off_or_without_a_room_the_forces_are_the_defaults_bit_for_bit() -> None:
-    u = np.full(2, 3.0)
-    best = avoidance(_crossing(False, (0.0, 0.0)), OFF, u)
+    best = _force(False, NO_ROOM, OFF)
     # reaim_along on, but no room given (the simulation gives none when it is off).
-    got = avoidance(_crossing(False, None), ENV, u)
-    np.testing.assert_array_equal(got.force, best.force)
+    np.testing.assert_array_equal(_force(False, None, ENV), best)
     # Room enough for every along-track part: nothing to turn.
-    roomy = avoidance(_crossing(False, (10.0, 10.0)), ENV, u)
-    np.testing.assert_array_equal(roomy.force, best.force)
+    np.testing.assert_array_equal(_force(False, (10.0, 10.0), ENV), best)
 
 
 def test_a_force_along_the_track_with_no_room_turns_across_it_away_from_the_miss() -> None:
@@ -79,10 +83,9 @@ def test_a_force_along_the_track_with_no_room_turns_across_it_away_from_the_miss
 
 
 def test_a_share_turns_part_of_the_excess_and_keeps_the_rest_along_the_track() -> None:
-    u = np.full(2, 3.0)
-    f = avoidance(_crossing(False, None), OFF, u).force[0]
-    half = avoidance(_crossing(False, (0.0, 0.0)), replace(ENV, reaim_share=0.5), u).force[0]
-    full = avoidance(_crossing(False, (0.0, 0.0)), ENV, u).force[0]
+    f = _force(False, None, OFF)[0]
+    half = _force(False, NO_ROOM, replace(ENV, reaim_share=0.5))[0]
+    full = _force(False, NO_ROOM, ENV)[0]
     np.testing.assert_allclose(half[1], 0.5 * f[1], rtol=1e-12)
     assert 0.0 < abs(half[0]) < abs(full[0])
 
@@ -90,20 +93,14 @@ def test_a_share_turns_part_of_the_excess_and_keeps_the_rest_along_the_track() -
 def test_the_defaults_turn_half_the_excess_against_passive_intruders_only() -> None:
     d = LogicParams()
     assert d.reaim_along is AlongReaim.ENVELOPE and d.reaim_passive_only and d.reaim_share == 0.5
-    u = np.full(2, 3.0)
     half = replace(ENV, reaim_share=0.5, reaim_passive_only=True)
-    got = avoidance(_crossing(False, (0.0, 0.0)), d, u).force
-    np.testing.assert_array_equal(got, avoidance(_crossing(False, (0.0, 0.0)), half, u).force)
+    np.testing.assert_array_equal(_force(False, NO_ROOM, d), _force(False, NO_ROOM, half))
 
 
 def test_passive_only_leaves_a_cooperative_pair_alone_and_turns_a_passive_one() -> None:
-    u = np.full(2, 3.0)
-    coop = avoidance(_crossing(True, (0.0, 0.0)), ENV_P, u)
-    best = avoidance(_crossing(True, None), OFF, u)
-    np.testing.assert_array_equal(coop.force, best.force)
-    passive = avoidance(_crossing(False, (0.0, 0.0)), ENV_P, u)
-    full = avoidance(_crossing(False, (0.0, 0.0)), ENV, u)
-    np.testing.assert_array_equal(passive.force, full.force)  # its only pair is passive
+    np.testing.assert_array_equal(_force(True, NO_ROOM, ENV_P), _force(True, None, OFF))
+    # Its only pair is passive: all of it turned.
+    np.testing.assert_array_equal(_force(False, NO_ROOM, ENV_P), _force(False, NO_ROOM, ENV))
 
 
 def _rot(theta: float) -> np.ndarray:
