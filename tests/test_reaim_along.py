@@ -25,16 +25,19 @@ from acas_fdm.units import FT, KT, NM
 V = 450.0 * KT
 Z0 = 33000.0 * FT
 OFF = LogicParams(reaim_along=AlongReaim.NONE)
-ENV = LogicParams(reaim_along=AlongReaim.ENVELOPE, reaim_share=1.0, reaim_passive_only=False)
+ENV = LogicParams(
+    reaim_along=AlongReaim.ENVELOPE, reaim_share=1.0, reaim_passive_only=False, reaim_miss_h0=0.0
+)
 ENV_P = replace(ENV, reaim_passive_only=True)
 VEL_J = [V * np.sqrt(0.5), V * np.sqrt(0.5), 0.0]
 
 
 def _crossing(coop: bool, room: tuple[float, float] | None) -> Traffic:
-    """Own aircraft flying north at V; the intruder 6 NM west and 8 NM north, flying
-    north-east at V, 300 ft above: it crosses ahead from the left, and the sliding force
-    asks own aircraft for a speed change (along its track: braking)."""
-    pos = np.array([[0.0, 0.0, Z0], [-6.0 * NM, 8.0 * NM, Z0 + 300.0 * FT]])
+    """Own aircraft flying north at V; the intruder 7 NM west and 7 NM north, flying
+    north-east at V, 300 ft above: it crosses ahead from the left (the straight lines miss
+    by 3.80 NM, 0.95 h0), and the sliding force asks own aircraft for a speed change (along
+    its track: braking)."""
+    pos = np.array([[0.0, 0.0, Z0], [-7.0 * NM, 7.0 * NM, Z0 + 300.0 * FT]])
     vel = np.array([[0.0, V, 0.0], VEL_J])
     return Traffic(
         pos_m=pos,
@@ -71,7 +74,7 @@ def test_a_force_along_the_track_with_no_room_turns_across_it_away_from_the_miss
     assert g[1] == 0.0  # no along-track part left: the aircraft can fly none
     # Where the intruder will be at the closest point of approach: the own aircraft turns
     # away from it.
-    r = np.array([-6.0 * NM, 8.0 * NM])
+    r = np.array([-7.0 * NM, 7.0 * NM])
     w = np.array(VEL_J[:2]) - np.array([0.0, V])
     t = -(r @ w) / (w @ w)
     m = r + w * t
@@ -90,10 +93,23 @@ def test_a_share_turns_part_of_the_excess_and_keeps_the_rest_along_the_track() -
     assert 0.0 < abs(half[0]) < abs(full[0])
 
 
-def test_the_defaults_turn_half_the_excess_against_passive_intruders_only() -> None:
+def test_a_miss_limit_turns_only_the_pairs_predicted_to_miss_by_less() -> None:
+    """The crossing's straight lines miss by 0.95 h0: no turn under a 0.9 h0 limit, all of
+    it under 1 h0."""
+    np.testing.assert_array_equal(
+        _force(False, NO_ROOM, replace(ENV, reaim_miss_h0=0.9)), _force(False, NO_ROOM, OFF)
+    )
+    np.testing.assert_array_equal(
+        _force(False, NO_ROOM, replace(ENV, reaim_miss_h0=1.0)), _force(False, NO_ROOM, ENV)
+    )
+
+
+def test_the_defaults_turn_half_the_excess_against_passive_conflicts_only() -> None:
     d = LogicParams()
     assert d.reaim_along is AlongReaim.ENVELOPE and d.reaim_passive_only and d.reaim_share == 0.5
-    half = replace(ENV, reaim_share=0.5, reaim_passive_only=True)
+    assert d.reaim_miss_h0 == 1.0
+    half = replace(ENV, reaim_share=0.5, reaim_passive_only=True, reaim_miss_h0=1.0)
+    assert not np.array_equal(_force(False, NO_ROOM, d), _force(False, NO_ROOM, OFF))
     np.testing.assert_array_equal(_force(False, NO_ROOM, d), _force(False, NO_ROOM, half))
 
 

@@ -550,8 +550,15 @@ for _name in list(VARIANTS):
 VARIANTS["r44"] = R44  # "best" before round 45
 
 
-def _reaim(mode: str, passive_only: bool = False, share: float = 1.0) -> dict[str, Any]:
-    return {"reaim_along": mode, "reaim_passive_only": passive_only, "reaim_share": share}
+def _reaim(
+    mode: str, passive_only: bool = False, share: float = 1.0, miss_h0: float = 0.0
+) -> dict[str, Any]:
+    return {
+        "reaim_along": mode,
+        "reaim_passive_only": passive_only,
+        "reaim_share": share,
+        "reaim_miss_h0": miss_h0,
+    }
 
 
 # Round 45: over round 44's defaults (R44 plus what each names). The along-track force an
@@ -566,8 +573,12 @@ VARIANTS.update(
         "ra_env3": _reaim("envelope", share=0.3),
         "ra_auth3": _reaim("authority", share=0.3),
         "ra_envp": _reaim("envelope", True),
-        "ra_envp5": _reaim("envelope", True, 0.5),  # the defaults since round 45
+        "ra_envp5": _reaim("envelope", True, 0.5),
         "ra_envp7": _reaim("envelope", True, 0.7),
+        # ... only for the pairs predicted to miss by under 1 h0 (1.5 h0) on straight lines.
+        "ra_envp5m10": _reaim("envelope", True, 0.5, 1.0),  # the defaults since round 45
+        "ra_envp5m15": _reaim("envelope", True, 0.5, 1.5),
+        "ra_envpm10": _reaim("envelope", True, 1.0, 1.0),
         "ra_authp": _reaim("authority", True),
     }
 )

@@ -214,7 +214,8 @@ class LogicParams:
     # to the right where the miss is under ``reaim_tie_h0`` h0 (rules of the air). Per
     # aircraft, on the sum, like the saturation: every pair force stays exactly
     # antisymmetric. The horizontal norm never grows. Round 45: on by default (half the
-    # excess, against passive intruders only: docs/experiments.md, "Round 45").
+    # excess, against passive intruders predicted to miss by under h0 only:
+    # docs/experiments.md, "Round 45").
     reaim_along: AlongReaim = AlongReaim.ENVELOPE
     reaim_tie_h0: float = 0.1
     reaim_share: float = 0.5  # the share of the excess turned across the track
@@ -222,6 +223,10 @@ class LogicParams:
     # over all the pairs'), to their sides: a cooperative pair's other aircraft makes the
     # speed change it cannot (and a crowd of cooperative aircraft is not touched).
     reaim_passive_only: bool = True
+    # Only the pairs whose straight-line predicted horizontal miss is under this many h0
+    # (0: every pair): a pair that will miss anyway (an intruder overtaking abeam, say) asks
+    # for no turn. Round 45's default: 1 h0.
+    reaim_miss_h0: float = 1.0
     # Release of pairs that will not conflict: a pair's force is scaled by a fade from 1,
     # where its predicted miss distance (scaled distance at the closest point of approach
     # of the straight-line prediction, the pair's current distance if it is parting) is at

@@ -319,6 +319,8 @@ def reaim_along(
         weight = np.where(at(intruder_cooperative, ()), 0.0, weight)
     mx, my = cpa_offset(r, w)  # j relative to the own aircraft at the CPA
     m_norm = np.sqrt(mx * mx + my * my)
+    if params.reaim_miss_h0 > 0.0:
+        weight = np.where(m_norm < params.reaim_miss_h0 * params.h0_m, weight, 0.0)
     m_tie = params.reaim_tie_h0 * params.h0_m
     away = -(mx * ty[:, None] - my * tx[:, None]) + np.maximum(m_tie - m_norm, 0.0)
     side = np.where(weight > 0.0, away / np.maximum(m_norm, max(m_tie, 1e-9)), 0.0)
