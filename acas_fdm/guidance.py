@@ -177,14 +177,20 @@ def setpoints(
         tas = _clip(tas, previous.tas_mps - dv, previous.tas_mps + dv)
     vs = _clip(vs, env.vs_min_mps, env.vs_max_mps)
     vs = np.minimum(vs, ceiling_vs_limit(state.pos_m[:, 2], env, gp))
-    alt = state.pos_m[:, 2]
-    tas_min, tas_max = env.tas_limits(alt)
-    floor = env.cas_floor(alt)
-    if floor is not None:
-        # Never slower than the floor, unless already slower (then not slower than now).
-        tas_min = np.maximum(tas_min, np.minimum(cas_to_tas(floor, alt), speed))
+    tas_min, tas_max = speed_range(env, state.pos_m[:, 2], speed)
     tas = _clip(tas, tas_min, tas_max)
     return Setpoints(bank_rad=bank, vs_mps=vs, tas_mps=tas)
+
+
+def speed_range(env: EnvelopeArrays, alt_m: F64, speed_mps: F64) -> tuple[F64, F64]:
+    """The true airspeeds the guidance commands between at ``alt_m``: the type's CAS / Mach
+    range, and never slower than the residual climb's floor, unless already slower (then
+    not slower than now, ``speed_mps``)."""
+    tas_min, tas_max = env.tas_limits(alt_m)
+    floor = env.cas_floor(alt_m)
+    if floor is not None:
+        tas_min = np.maximum(tas_min, np.minimum(cas_to_tas(floor, alt_m), speed_mps))
+    return tas_min, tas_max
 
 
 def along_track_room(
@@ -198,14 +204,10 @@ def along_track_room(
     bound."""
     vel = air_velocity(state)
     speed = np.sqrt(vel[:, 0] * vel[:, 0] + vel[:, 1] * vel[:, 1])
-    alt = state.pos_m[:, 2]
-    tas_min, tas_max = env.tas_limits(alt)
-    floor = env.cas_floor(alt)
-    if floor is not None:
-        tas_min = np.maximum(tas_min, np.minimum(cas_to_tas(floor, alt), speed))
+    tas_min, tas_max = speed_range(env, state.pos_m[:, 2], speed)
     margin = np.maximum(env.long_accel_max_mps2 * params.speed_lead_s, 1e-6)
-    fwd = _clip((tas_max - speed) / margin, np.zeros_like(speed), np.ones_like(speed))
-    bwd = _clip((speed - tas_min) / margin, np.zeros_like(speed), np.ones_like(speed))
+    fwd = np.minimum(np.maximum((tas_max - speed) / margin, 0.0), 1.0)
+    bwd = np.minimum(np.maximum((speed - tas_min) / margin, 0.0), 1.0)
     top = env.long_accel_max_mps2 if authority else env.avoid_accel_max_mps2
     return np.stack([fwd * top, bwd * top], axis=-1)
 

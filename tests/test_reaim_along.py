@@ -196,7 +196,8 @@ def test_reaim_along_kept_where_nothing_is_in_excess() -> None:
         t.vel_mps,
         t.along_room_mps2,
         ENV,
-        np.broadcast_to(t.cooperative[None, :], (2, 2)),
+        t.cooperative,
+        avo.pairs.layout,
     )
     np.testing.assert_array_equal(got, avo.force)
 

@@ -256,7 +256,8 @@ def avoidance(
             traffic.vel_mps,
             traffic.along_room_mps2,
             params,
-            np.broadcast_to(lay.oth(traffic.cooperative), pair_shape),
+            traffic.cooperative,
+            lay,
         )
     return Avoidance(
         force=force,
@@ -277,7 +278,8 @@ def reaim_along(
     vel_mps: F64,
     room_mps2: F64,
     params: LogicParams,
-    intruder_cooperative: B,
+    cooperative: B,
+    layout: Layout,
 ) -> F64:
     """Each aircraft's summed force with the along-track part it cannot fly turned across
     its track (``LogicParams.reaim_along``). The excess ``e`` of the along-track part over
@@ -316,7 +318,7 @@ def reaim_along(
     weight = np.abs(pf[..., 0] * tx[:, None] + pf[..., 1] * ty[:, None])
     total = weight.sum(axis=-1)
     if params.reaim_passive_only:
-        weight = np.where(at(intruder_cooperative, ()), 0.0, weight)
+        weight = np.where(at(layout.oth(cooperative), ()), 0.0, weight)
     mx, my = cpa_offset(r, w)  # j relative to the own aircraft at the CPA
     m_norm = np.sqrt(mx * mx + my * my)
     if params.reaim_miss_h0 > 0.0:
